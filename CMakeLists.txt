@@ -1,0 +1,78 @@
+cmake_minimum_required(VERSION 3.21)
+project(wmloco VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "WM-LOCO: a recurrent world model trained jointly with PPO for humanoid locomotion")
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+option(WMLOCO_BUILD_TESTS "Build the Catch2 test suite" ${PROJECT_IS_TOP_LEVEL})
+option(WMLOCO_BUILD_EXAMPLES "Build the example programs" ${PROJECT_IS_TOP_LEVEL})
+option(WMLOCO_BUILD_BENCHMARKS "Build the microbenchmarks (never run by ctest)" OFF)
+option(WMLOCO_SANITIZE "Build tests and examples with AddressSanitizer + UBSan" OFF)
+option(WMLOCO_NATIVE "Compile benchmarks with -march=native" ON)
+option(WMLOCO_WERROR "Treat warnings as errors in our own targets" OFF)
+
+# dependencies of the headers: found here at the top level, since imported targets are
+# directory-scoped (a find_package inside tests/ would not reach benchmarks/)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(fcl REQUIRED)
+find_package(ccd REQUIRED)
+find_package(Threads REQUIRED)
+
+add_library(wmloco INTERFACE)
+add_library(wmloco::wmloco ALIAS wmloco)
+target_include_directories(wmloco INTERFACE
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(wmloco INTERFACE cxx_std_20)
+target_link_libraries(wmloco INTERFACE Eigen3::Eigen fcl ccd Threads::Threads)
+
+# the flags of our own targets (tests, examples, benchmarks); never exported
+add_library(wmloco_dev INTERFACE)
+target_link_libraries(wmloco_dev INTERFACE wmloco)
+target_compile_options(wmloco_dev INTERFACE -Wall -Wextra -Wpedantic
+  $<$<BOOL:${WMLOCO_WERROR}>:-Werror>)
+target_compile_definitions(wmloco_dev INTERFACE WMLOCO_ENABLE_CHECKS=1
+  WMLOCO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(WMLOCO_SANITIZE)
+  target_compile_options(wmloco_dev INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+    -fno-sanitize-recover=undefined)
+  target_link_options(wmloco_dev INTERFACE -fsanitize=address,undefined)
+endif()
+
+if(WMLOCO_BUILD_TESTS OR WMLOCO_BUILD_BENCHMARKS)
+  find_package(Catch2 2.13 REQUIRED)
+endif()
+
+# optional peers: examples, benchmarks and reference tools only; skipped cleanly when absent
+if(WMLOCO_BUILD_EXAMPLES OR WMLOCO_BUILD_BENCHMARKS OR WMLOCO_BUILD_TESTS)
+  find_package(mujoco CONFIG QUIET)
+endif()
+if(WMLOCO_BUILD_BENCHMARKS)
+  find_package(Torch CONFIG QUIET)
+  find_package(embree 3 CONFIG QUIET)
+endif()
+
+include(CTest)
+if(BUILD_TESTING AND WMLOCO_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(WMLOCO_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+if(WMLOCO_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()
+
+# installation: headers, the exported INTERFACE target, a config that finds our dependencies
+install(DIRECTORY include/wmloco DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS wmloco EXPORT wmlocoTargets)
+set(WMLOCO_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/wmloco)
+install(EXPORT wmlocoTargets NAMESPACE wmloco:: DESTINATION ${WMLOCO_CMAKE_DIR})
+configure_package_config_file(cmake/wmlocoConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/wmlocoConfig.cmake INSTALL_DESTINATION ${WMLOCO_CMAKE_DIR})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/wmlocoConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
+install(FILES ${PROJECT_BINARY_DIR}/wmlocoConfig.cmake ${PROJECT_BINARY_DIR}/wmlocoConfigVersion.cmake
+  DESTINATION ${WMLOCO_CMAKE_DIR})
+install(FILES LICENSE README.md DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/wmloco)

@@ -1,0 +1,22 @@
+# wmloco_add_header_checks(TARGET INCLUDE_DIR): one translation unit per public header that
+# includes only that header, compiled into an object library that is not part of `all`, so a
+# header that forgets one of its own includes fails to build.
+function(wmloco_add_header_checks target include_dir)
+  file(GLOB_RECURSE headers CONFIGURE_DEPENDS RELATIVE ${include_dir} ${include_dir}/wmloco/*.hpp)
+  set(sources "")
+  foreach(header ${headers})
+    string(MAKE_C_IDENTIFIER ${header} stem)
+    set(source ${CMAKE_CURRENT_BINARY_DIR}/header_check/${stem}.cpp)
+    set(content "#include <${header}>\n")
+    if(EXISTS ${source})
+      file(READ ${source} old)
+    endif()
+    if(NOT "${old}" STREQUAL "${content}")
+      file(WRITE ${source} "${content}")
+    endif()
+    list(APPEND sources ${source})
+  endforeach()
+  add_library(${target} OBJECT EXCLUDE_FROM_ALL ${sources})
+  target_link_libraries(${target} PRIVATE wmloco_dev)
+  target_compile_options(${target} PRIVATE -O0)
+endfunction()

@@ -1,0 +1,17 @@
+# One program per idea. Every example accepts --smoke (a run of seconds) and is registered with
+# CTest in that mode, so examples cannot rot.
+function(wmloco_add_example name)
+  add_executable(${name} ${name}.cpp ${ARGN})
+  target_link_libraries(${name} PRIVATE wmloco_dev)
+  if(BUILD_TESTING AND WMLOCO_BUILD_TESTS)
+    add_test(NAME example.${name}.smoke COMMAND ${name} --smoke
+             WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+    set_tests_properties(example.${name}.smoke PROPERTIES LABELS "example")
+  endif()
+endfunction()
+
+file(GLOB example_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+foreach(source ${example_sources})
+  get_filename_component(name ${source} NAME_WE)
+  wmloco_add_example(${name})
+endforeach()

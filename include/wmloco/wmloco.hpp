@@ -1,0 +1,4 @@
+#pragma once
+/// \file Everything in wmloco. Meant for examples and quick experiments; library and test code
+/// include the module headers they use.
+#include <wmloco/core.hpp>

@@ -1,0 +1,51 @@
+include(Catch)
+include(${PROJECT_SOURCE_DIR}/cmake/WmlocoHeaderChecks.cmake)
+
+# Catch2's main in one TU, shared by every test executable (Catch2's slow-compile advice)
+add_library(wmloco_test_main STATIC support/main.cpp)
+target_link_libraries(wmloco_test_main PUBLIC Catch2::Catch2 wmloco_dev)
+target_include_directories(wmloco_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+
+# one executable per module: every tests/<module>/*_test.cpp, discovered as "<module>.<name>"
+file(GLOB module_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(dir ${module_dirs})
+  get_filename_component(module ${dir} NAME)
+  if(NOT IS_DIRECTORY ${dir} OR module STREQUAL "support" OR module STREQUAL "project")
+    continue()
+  endif()
+  file(GLOB sources CONFIGURE_DEPENDS ${dir}/*_test.cpp)
+  if(NOT sources)
+    continue()
+  endif()
+  set(target wmloco_tests_${module})
+  add_executable(${target} ${sources})
+  target_link_libraries(${target} PRIVATE wmloco_test_main)
+  if(EXISTS ${dir}/extra.cmake)
+    include(${dir}/extra.cmake)   # module-specific links (e.g. FCL bridge, MuJoCo cross-checks)
+  endif()
+  catch_discover_tests(${target} TEST_PREFIX "${module}." WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+    PROPERTIES LABELS "unit;${module}")
+endforeach()
+
+# project-level checks: every public header on its own, the include graph, the installed package
+wmloco_add_header_checks(wmloco_header_check ${PROJECT_SOURCE_DIR}/include)
+add_test(NAME project.headers_compile_alone
+  COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target wmloco_header_check)
+set_tests_properties(project.headers_compile_alone PROPERTIES LABELS "project")
+
+add_test(NAME project.include_graph_matches_design
+  COMMAND ${CMAKE_COMMAND} -DINCLUDE_DIR=${PROJECT_SOURCE_DIR}/include
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/project/check_layering.cmake)
+set_tests_properties(project.include_graph_matches_design PROPERTIES LABELS "project")
+add_test(NAME project.include_graph_check_rejects_a_violation
+  COMMAND ${CMAKE_COMMAND} -DINCLUDE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/project/layering_violation
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/project/check_layering.cmake)
+set_tests_properties(project.include_graph_check_rejects_a_violation PROPERTIES LABELS "project"
+  PASS_REGULAR_EXPRESSION "core/bad.hpp: includes <wmloco/nn/linear.hpp>; .core. may include only")
+
+add_test(NAME project.installed_package_builds_consumer
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
+          -DCONSUMER_DIR=${PROJECT_SOURCE_DIR}/examples/consumer
+          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_check
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/project/install_consumer.cmake)
+set_tests_properties(project.installed_package_builds_consumer PROPERTIES LABELS "project")
