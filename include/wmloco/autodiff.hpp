@@ -1,0 +1,7 @@
+#pragma once
+/// \file The autodiff module: the reverse-mode tape and its ops.
+#include <wmloco/autodiff/elementwise.hpp>
+#include <wmloco/autodiff/finite_diff.hpp>
+#include <wmloco/autodiff/linalg.hpp>
+#include <wmloco/autodiff/reduce.hpp>
+#include <wmloco/autodiff/tape.hpp>

@@ -1,0 +1,57 @@
+#pragma once
+/// \file Matrix products on the tape: matmul and the fused linear layer `W·X + b`.
+
+#include <wmloco/autodiff/tape.hpp>
+
+namespace wmloco::autodiff {
+
+namespace detail {
+
+template <Scalar S>
+void matmul_backward(Tape<S>& t, std::int32_t self) {
+  auto& n = t.node(self);
+  const Var a{n.in[0]}, b{n.in[1]};
+  const MatMap<S> g(n.grad, n.rows, n.cols);
+  if (t.requires_grad(a)) t.grad(a).noalias() += g * t.value(b).transpose();
+  if (t.requires_grad(b)) t.grad(b).noalias() += t.value(a).transpose() * g;
+}
+
+template <Scalar S>
+void linear_backward(Tape<S>& t, std::int32_t self) {
+  auto& n = t.node(self);
+  const Var w{n.in[0]}, x{n.in[1]}, b{n.in[2]};
+  const MatMap<S> g(n.grad, n.rows, n.cols);
+  if (t.requires_grad(w)) t.grad(w).noalias() += g * t.value(x).transpose();
+  if (t.requires_grad(x)) t.grad(x).noalias() += t.value(w).transpose() * g;
+  if (b.valid() && t.requires_grad(b)) t.grad(b) += g.rowwise().sum();
+}
+
+}  // namespace detail
+
+/// Y = A·B.  \param a [m × k] \param b [k × n] \return [m × n]
+template <Scalar S>
+Var matmul(Tape<S>& t, Var a, Var b) {
+  WMLOCO_CHECK_SIZE(t.rows(b), t.cols(a), "matmul: rows of B vs cols of A");
+  const Var y = t.push(&detail::matmul_backward<S>, t.rows(a), t.cols(b), {a, b});
+  t.value(y).noalias() = t.value(a) * t.value(b);
+  return y;
+}
+
+/// Y = W·X + b (b broadcast over columns), the fused dense layer.
+/// \param w [out × in] \param x [in × batch] \param b [out × 1], or an invalid Var for no bias
+template <Scalar S>
+Var linear(Tape<S>& t, Var w, Var x, Var b = Var{}) {
+  WMLOCO_CHECK_SIZE(t.rows(x), t.cols(w), "linear: input features vs weight cols");
+  if (b.valid()) {
+    WMLOCO_CHECK_SIZE(t.rows(b), t.rows(w), "linear: bias rows");
+    WMLOCO_CHECK_SIZE(t.cols(b), Index(1), "linear: bias cols");
+  }
+  const Var y = b.valid() ? t.push(&detail::linear_backward<S>, t.rows(w), t.cols(x), {w, x, b})
+                          : t.push(&detail::linear_backward<S>, t.rows(w), t.cols(x), {w, x});
+  auto out = t.value(y);
+  out.noalias() = t.value(w) * t.value(x);
+  if (b.valid()) out.colwise() += t.value(b).col(0);
+  return y;
+}
+
+}  // namespace wmloco::autodiff
