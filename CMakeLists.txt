@@ -18,6 +18,9 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(fcl REQUIRED)
 find_package(ccd REQUIRED)
 find_package(Threads REQUIRED)
+# OpenMP lets Eigen run its GEMMs on several threads (training's 2-thread configuration); it is
+# a flag of our own targets and a consumer's choice, not something the headers need
+find_package(OpenMP COMPONENTS CXX)
 
 add_library(wmloco INTERFACE)
 add_library(wmloco::wmloco ALIAS wmloco)
@@ -32,6 +35,9 @@ add_library(wmloco_dev INTERFACE)
 target_link_libraries(wmloco_dev INTERFACE wmloco)
 target_compile_options(wmloco_dev INTERFACE -Wall -Wextra -Wpedantic
   $<$<BOOL:${WMLOCO_WERROR}>:-Werror>)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(wmloco_dev INTERFACE OpenMP::OpenMP_CXX)
+endif()
 target_compile_definitions(wmloco_dev INTERFACE WMLOCO_ENABLE_CHECKS=1
   WMLOCO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 if(WMLOCO_SANITIZE)

@@ -120,6 +120,15 @@ class Tape {
     nodes_[idx(v)].external_grad = true;
     return v;
   }
+  /// A parameter in caller-owned flat storage (e.g. one tensor of a parameter arena):
+  /// `value` and `grad` each point at rows × cols column-major scalars.
+  Var param(S* value, S* grad, Index rows, Index cols) {
+    const Var v = make(nullptr, rows, cols, {}, false, false);
+    nodes_[idx(v)].value = value;
+    nodes_[idx(v)].grad = grad;
+    nodes_[idx(v)].external_grad = true;
+    return v;
+  }
   /// A parameter stored as a vector (a bias), seen as a column.
   Var param(VecX<S>& value, VecX<S>& grad) {
     WMLOCO_CHECK_SIZE(grad.size(), value.size(), "param: bias gradient size");
