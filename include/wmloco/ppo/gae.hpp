@@ -1,0 +1,72 @@
+#pragma once
+/// \file Generalised advantage estimation (Schulman et al. 2016) over a [T × N] rollout, with
+/// rsl_rl's time-out bootstrapping and advantage normalisation.
+
+#include <cmath>
+#include <type_traits>
+
+#include <wmloco/core/check.hpp>
+#include <wmloco/core/eigen.hpp>
+
+namespace wmloco::ppo {
+
+/// Adds the bootstrap for episodes cut by the time limit, as rsl_rl does at collection time:
+/// r_t ← r_t + γ·V(s_t)·timeout_t. (The value of the truncated state stands in for the value
+/// of the unobserved next state.) All arguments [T × N].
+template <Scalar S>
+void bootstrap_time_outs(S gamma, std::type_identity_t<MatRef<S>> rewards,
+                         std::type_identity_t<ConstMatRef<S>> values,
+                         std::type_identity_t<ConstMatRef<S>> time_outs) {
+  WMLOCO_CHECK(values.rows() == rewards.rows() && values.cols() == rewards.cols(),
+               "values shape");
+  WMLOCO_CHECK(time_outs.rows() == rewards.rows() && time_outs.cols() == rewards.cols(),
+               "time_outs shape");
+  rewards.array() += gamma * values.array() * time_outs.array();
+}
+
+/// GAE: δ_t = r_t + γ(1−d_t)V_{t+1} − V_t, A_t = δ_t + γλ(1−d_t)A_{t+1}, R_t = A_t + V_t.
+/// \param rewards    [T × N] (time-out bootstrap already added)
+/// \param dones      [T × N] 1 where the episode ended at step t (terminated or timed out)
+/// \param values     [T × N] V(s_t) from the rollout
+/// \param last_values [1 × N] V(s_T) of the observation after the last step
+/// \param returns    [T × N] out
+/// \param advantages [T × N] out; normalised to zero mean, unit std (eps 1e-8) when `normalize`
+template <Scalar S>
+void compute_gae(S gamma, S lam, bool normalize, std::type_identity_t<ConstMatRef<S>> rewards,
+                 std::type_identity_t<ConstMatRef<S>> dones,
+                 std::type_identity_t<ConstMatRef<S>> values,
+                 std::type_identity_t<ConstMatRef<S>> last_values,
+                 std::type_identity_t<MatRef<S>> returns,
+                 std::type_identity_t<MatRef<S>> advantages) {
+  const Index T = rewards.rows(), N = rewards.cols();
+  WMLOCO_CHECK_SIZE(dones.rows(), T, "dones rows");
+  WMLOCO_CHECK_SIZE(values.rows(), T, "values rows");
+  WMLOCO_CHECK_SIZE(last_values.cols(), N, "last_values cols");
+  WMLOCO_CHECK_SIZE(returns.rows(), T, "returns rows");
+  WMLOCO_CHECK_SIZE(advantages.cols(), N, "advantages cols");
+  for (Index n = 0; n < N; ++n) {
+    S advantage = 0;
+    for (Index t = T - 1; t >= 0; --t) {
+      const S next_value = t == T - 1 ? last_values(0, n) : values(t + 1, n);
+      const S not_done = S(1) - dones(t, n);
+      const S delta = rewards(t, n) + not_done * gamma * next_value - values(t, n);
+      advantage = delta + not_done * gamma * lam * advantage;
+      returns(t, n) = advantage + values(t, n);
+    }
+  }
+  advantages = returns - values;
+  if (normalize) {
+    // torch.std: the unbiased estimate
+    const double count = static_cast<double>(advantages.size());
+    const double mean = advantages.template cast<double>().mean();
+    const double var = count > 1 ? (advantages.template cast<double>().array() - mean)
+                                           .square()
+                                           .sum() /
+                                       (count - 1)
+                                 : 0.0;
+    advantages.array() =
+        (advantages.array() - static_cast<S>(mean)) / static_cast<S>(std::sqrt(var) + 1e-8);
+  }
+}
+
+}  // namespace wmloco::ppo

@@ -1,0 +1,47 @@
+#pragma once
+/// \file Running observation normaliser (rsl_rl's EmpiricalNormalization): per-feature running
+/// mean and variance merged batch by batch, x̂ = (x − μ) / (σ + eps).
+
+#include <cmath>
+
+#include <wmloco/core/check.hpp>
+#include <wmloco/core/eigen.hpp>
+
+namespace wmloco::ppo {
+
+template <Scalar S>
+struct Normalizer {
+  VecX<S> mean;     ///< [dim]
+  VecX<S> var;      ///< [dim], population variance
+  double count = 0; ///< samples merged so far
+  S eps = S(1e-2);  ///< added to σ (rsl_rl's default)
+
+  explicit Normalizer(Index dim = 0, S eps_ = S(1e-2))
+      : mean(VecX<S>::Zero(dim)), var(VecX<S>::Ones(dim)), eps(eps_) {}
+
+  Index dim() const { return mean.size(); }
+
+  /// Merges a batch [dim × B] into the running statistics.
+  void update(ConstMatRef<S> x) {
+    WMLOCO_CHECK_SIZE(x.rows(), dim(), "normaliser update: feature rows");
+    const Index b = x.cols();
+    if (b == 0) return;
+    count += static_cast<double>(b);
+    const S rate = static_cast<S>(static_cast<double>(b) / count);
+    const VecX<S> batch_mean = x.rowwise().mean();
+    const VecX<S> batch_var = (x.colwise() - batch_mean).array().square().rowwise().mean();
+    const VecX<S> delta = batch_mean - mean;
+    mean += rate * delta;
+    var.array() += rate * (batch_var.array() - var.array() +
+                           delta.array() * (batch_mean - mean).array());
+  }
+
+  /// out = (x − μ) / (σ + eps), column by column. `out` may alias `x`.
+  void apply(ConstMatRef<S> x, MatRef<S> out) const {
+    WMLOCO_CHECK_SIZE(x.rows(), dim(), "normaliser apply: feature rows");
+    const VecX<S> inv = (var.array().sqrt() + eps).inverse();
+    out = (x.colwise() - mean).array().colwise() * inv.array();
+  }
+};
+
+}  // namespace wmloco::ppo
