@@ -21,6 +21,7 @@
 #include <initializer_list>
 #include <memory>
 #include <new>
+#include <span>
 #include <vector>
 
 #include <wmloco/core/check.hpp>
@@ -47,15 +48,23 @@ using BackwardFn = void (*)(Tape<S>& tape, std::int32_t self);
 template <Scalar S>
 struct Node {
   BackwardFn<S> backward = nullptr;  ///< null for leaves
-  S* value = nullptr;                                  ///< rows × cols, column-major
-  S* grad = nullptr;              ///< same shape; null when no input requires a gradient
+  S* value = nullptr;                ///< rows × cols, column-major
+  S* grad = nullptr;                 ///< same shape; null when no input requires a gradient
   Index rows = 0, cols = 0;
   std::array<std::int32_t, 3> in{-1, -1, -1};  ///< input nodes (-1: unused)
   std::array<S, 4> attr{};                     ///< op scalars (e.g. a clamp bound)
   std::array<Index, 8> iattr{};                ///< op integers (e.g. slice offset, conv shape)
   S* aux = nullptr;                            ///< op-saved buffer (e.g. LayerNorm statistics)
   Index aux_size = 0;
+  /// every input id, in order, for nodes made by `push_n` (any count); null otherwise
+  const std::int32_t* in_list = nullptr;
+  std::int32_t in_count = 0;  ///< number of inputs (≤ 3 unless made by `push_n`)
   bool external_grad = false;  ///< a parameter: `grad` is the caller's matrix
+
+  /// The id of input k (k < in_count), whichever way the node was made.
+  std::int32_t input(std::int32_t k) const {
+    return in_list != nullptr ? in_list[k] : in[static_cast<std::size_t>(k)];
+  }
 };
 
 template <Scalar S>
@@ -109,6 +118,28 @@ class Tape {
     nodes_[idx(v)].value = const_cast<S*>(value.data());
     return v;
   }
+  /// A read-only view of `rows × cols` column-major scalars at `data` (no copy, no gradient).
+  Var view(const S* data, Index rows, Index cols) {
+    const Var v = make(nullptr, rows, cols, {}, false, false);
+    nodes_[idx(v)].value = const_cast<S*>(data);
+    return v;
+  }
+  /// A node that *shares* the storage of a contiguous part of `x`: its value and gradient are
+  /// `rows × cols` scalars starting `offset` scalars into x's. Gradients sent to it land in x's
+  /// gradient directly, so it needs no backward function (free reshapes and column slices).
+  Var alias(Var x, Index offset, Index rows, Index cols) {
+    const Node<S>& src = node(x);
+    WMLOCO_CHECK(offset >= 0 && offset + rows * cols <= src.rows * src.cols, "alias: ", rows, "x",
+                 cols, " at offset ", offset, " does not fit in a ", src.rows, "x", src.cols,
+                 " node");
+    const Var v = make(nullptr, rows, cols, {}, false, false);
+    Node<S>& n = nodes_[idx(v)];
+    const Node<S>& from = nodes_[idx(x)];
+    n.value = from.value + offset;
+    n.grad = from.grad != nullptr ? from.grad + offset : nullptr;
+    n.external_grad = from.external_grad;
+    return v;
+  }
   /// A parameter: the node's value *is* `value` and its gradient accumulates into `grad`.
   Var param(MatX<S>& value, MatX<S>& grad) {
     WMLOCO_CHECK(value.rows() == grad.rows() && value.cols() == grad.cols(),
@@ -148,6 +179,25 @@ class Tape {
     bool needs_grad = false;
     for (Var in : inputs) needs_grad = needs_grad || requires_grad(in);
     return make(backward, rows, cols, inputs, true, needs_grad);
+  }
+  /// As `push`, over any number of inputs (e.g. a concatenation of many parts). All ids are kept
+  /// in the node's `in_list` (read them with `Node::input(k)`); the first three also in `in`.
+  Var push_n(BackwardFn<S> backward, Index rows, Index cols, std::span<const Var> inputs) {
+    bool needs_grad = false;
+    for (Var in : inputs) needs_grad = needs_grad || requires_grad(in);
+    std::int32_t* ids = alloc_ids(static_cast<Index>(inputs.size()));
+    for (std::size_t k = 0; k < inputs.size(); ++k) {
+      WMLOCO_CHECK(inputs[k].id >= 0 && static_cast<std::size_t>(inputs[k].id) < nodes_.size(),
+                   "op input is not a live node of this tape: ", inputs[k].id);
+      ids[k] = inputs[k].id;
+    }
+    const std::size_t first = std::min<std::size_t>(inputs.size(), 3);
+    const Var v = make(backward, rows, cols, std::initializer_list<Var>{}, true, needs_grad);
+    Node<S>& n = nodes_[idx(v)];
+    for (std::size_t k = 0; k < first; ++k) n.in[k] = ids[k];
+    n.in_list = ids;
+    n.in_count = static_cast<std::int32_t>(inputs.size());
+    return v;
   }
   /// Scratch that lives until the tape rewinds past the current position, 64-byte aligned.
   S* alloc(Index n) { return allocate(n); }
@@ -238,6 +288,7 @@ class Tape {
                    "op input is not a live node of this tape: ", in.id);
       n.in[k++] = in.id;
     }
+    n.in_count = static_cast<std::int32_t>(inputs.size());
     const Index count = rows * cols;
     if (alloc_value) n.value = allocate(count);
     if (needs_grad) {
@@ -246,6 +297,14 @@ class Tape {
     }
     nodes_.push_back(n);
     return Var{static_cast<std::int32_t>(nodes_.size() - 1)};
+  }
+
+  // arena storage for node ids: whole scalars, with the int32 objects created in place
+  std::int32_t* alloc_ids(Index n) {
+    static_assert(sizeof(S) >= sizeof(std::int32_t));
+    auto* ids = reinterpret_cast<std::int32_t*>(allocate(n));
+    for (Index k = 0; k < n; ++k) ::new (static_cast<void*>(ids + k)) std::int32_t(-1);
+    return ids;
   }
 
   S* allocate(Index n) {
