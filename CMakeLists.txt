@@ -53,6 +53,18 @@ endif()
 # optional peers: examples, benchmarks and reference tools only; skipped cleanly when absent
 if(WMLOCO_BUILD_EXAMPLES OR WMLOCO_BUILD_BENCHMARKS OR WMLOCO_BUILD_TESTS)
   find_package(mujoco CONFIG QUIET)
+  # Debian's mujoco config lists /usr/include/libqhull_r (package libqhull-dev) without
+  # depending on it, and CMake refuses a missing include dir; MuJoCo's headers do not need it
+  if(TARGET mujoco::mujoco)
+    get_target_property(mujoco_includes mujoco::mujoco INTERFACE_INCLUDE_DIRECTORIES)
+    set(existing "")
+    foreach(dir ${mujoco_includes})
+      if(EXISTS ${dir})
+        list(APPEND existing ${dir})
+      endif()
+    endforeach()
+    set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${existing}")
+  endif()
 endif()
 if(WMLOCO_BUILD_BENCHMARKS)
   find_package(Torch CONFIG QUIET)

@@ -5,7 +5,7 @@
 #   --optional  also the peers used by the MuJoCo example and the benchmarks' anchors
 set -euo pipefail
 required=(g++ cmake make libeigen3-dev libfcl-dev libccd-dev catch2)
-optional=(libmujoco-dev libtorch-dev libopenblas0-pthread libembree-dev python3-torch)
+optional=(libmujoco-dev libqhull-dev libtorch-dev libopenblas0-pthread libembree-dev python3-torch)
 wanted=("${required[@]}")
 [[ "${1:-}" == "--optional" ]] && wanted+=("${optional[@]}")
 
