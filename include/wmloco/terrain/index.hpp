@@ -1,0 +1,327 @@
+#pragma once
+/// \file A uniform xy grid over a set of axis-aligned boxes, and the analytic queries on it:
+/// ray cast (2-D DDA over the cells the ray crosses, slab tests, early-out by t, cells culled by
+/// their z-range), height, point-in-solid and signed distance. Cost per query depends on the
+/// boxes near the query, not on how many boxes the world holds.
+///
+/// The `brute_*` functions answer the same queries by looping over every box: the independent
+/// reference of the tests and the baseline of the benchmark.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include <wmloco/core/check.hpp>
+#include <wmloco/core/geometry.hpp>
+
+namespace wmloco::terrain {
+
+namespace detail {
+
+// the slab test in the form the hot loop wants: NaN from 0·∞ keeps the running bound
+template <Scalar S>
+inline bool slab_hit(const S* lo, const S* hi, const S* o, const S* inv, S t_lo, S t_hi,
+                     S& t_hit) {
+  for (int a = 0; a < 3; ++a) {
+    S t0 = (lo[a] - o[a]) * inv[a];
+    S t1 = (hi[a] - o[a]) * inv[a];
+    if (t0 > t1) std::swap(t0, t1);
+    t_lo = t0 > t_lo ? t0 : t_lo;
+    t_hi = t1 < t_hi ? t1 : t_hi;
+  }
+  t_hit = t_lo;
+  return t_lo <= t_hi;
+}
+
+}  // namespace detail
+
+/// The first t ∈ [0, t_max] at which the ray meets any box (t = 0 when it starts inside one), or
+/// +∞. Loops over every box.
+template <Scalar S>
+S brute_raycast(const std::vector<core::Aabb<S>>& boxes, const core::Ray<S>& ray, S t_max) {
+  const Vec3<S> inv = ray.direction.cwiseInverse();
+  S best = std::numeric_limits<S>::infinity();
+  for (const auto& b : boxes) {
+    S t = 0;
+    if (detail::slab_hit(b.lo.data(), b.hi.data(), ray.origin.data(), inv.data(), S(0),
+                         std::min(t_max, best), t))
+      best = t;
+  }
+  return best;
+}
+
+/// The highest box top over (x, y) (closed boxes), or −∞. Loops over every box.
+template <Scalar S>
+S brute_height_at(const std::vector<core::Aabb<S>>& boxes, S x, S y) {
+  S h = -std::numeric_limits<S>::infinity();
+  for (const auto& b : boxes) {
+    if (x >= b.lo.x() && x <= b.hi.x() && y >= b.lo.y() && y <= b.hi.y()) h = std::max(h, b.hi.z());
+  }
+  return h;
+}
+
+/// Whether p lies in any (closed) box. Loops over every box.
+template <Scalar S>
+bool brute_inside(const std::vector<core::Aabb<S>>& boxes, const Vec3<S>& p) {
+  for (const auto& b : boxes) {
+    if (b.contains(p)) return true;
+  }
+  return false;
+}
+
+/// min over boxes of the box signed distance: the exact distance to the solid outside it; inside,
+/// minus the depth in the deepest single box (≤ the true depth where boxes touch). Loops over
+/// every box; +∞ for no boxes.
+template <Scalar S>
+S brute_signed_distance(const std::vector<core::Aabb<S>>& boxes, const Vec3<S>& p) {
+  S d = std::numeric_limits<S>::infinity();
+  for (const auto& b : boxes) d = std::min(d, b.signed_distance(p));
+  return d;
+}
+
+/// Boxes binned into a uniform grid of square xy cells; each cell keeps a packed copy of the
+/// boxes overlapping it (closed extents) and the z-range they span.
+template <Scalar S>
+class BoxIndex {
+ public:
+  /// A box as the hot loop reads it: 6 scalars, contiguous per cell.
+  struct Packed {
+    S lo[3];
+    S hi[3];
+  };
+
+  BoxIndex() = default;
+
+  /// \param boxes     the solids (copied; the index does not refer back to them)
+  /// \param cell_size edge of a grid cell (m), > 0
+  BoxIndex(const std::vector<core::Aabb<S>>& boxes, S cell_size) { build(boxes, cell_size); }
+
+  void build(const std::vector<core::Aabb<S>>& boxes, S cell_size) {
+    WMLOCO_REQUIRE(cell_size > 0 && std::isfinite(cell_size),
+                   "index cell_size must be > 0, got ", cell_size);
+    bounds_ = core::Aabb<S>::empty();
+    for (std::size_t i = 0; i < boxes.size(); ++i) {
+      const auto& b = boxes[i];
+      WMLOCO_REQUIRE(b.lo.allFinite() && b.hi.allFinite() && !b.is_empty(), "box ", i,
+                     " must be finite with lo <= hi, got lo [", b.lo.transpose(), "] hi [",
+                     b.hi.transpose(), "]");
+      bounds_.merge(b);
+    }
+    cell_ = cell_size;
+    inv_cell_ = S(1) / cell_size;
+    num_boxes_ = boxes.size();
+    if (boxes.empty()) {
+      nx_ = ny_ = 0;
+      start_.assign(1, 0);
+      packed_.clear();
+      ids_.clear();
+      return;
+    }
+    origin_ = bounds_.lo.template head<2>();
+    const Vec2<S> ext = bounds_.hi.template head<2>() - origin_;
+    nx_ = std::max(1, static_cast<int>(std::floor(ext.x() * inv_cell_)) + 1);
+    ny_ = std::max(1, static_cast<int>(std::floor(ext.y() * inv_cell_)) + 1);
+    WMLOCO_REQUIRE(double(nx_) * double(ny_) < 5.0e7, "index grid of ", nx_, " x ", ny_,
+                   " cells is too fine; raise cell_size (", cell_size, ")");
+    const std::size_t ncell = static_cast<std::size_t>(nx_) * static_cast<std::size_t>(ny_);
+    std::vector<int> count(ncell + 1, 0);
+    for_cells(boxes, [&](std::size_t, std::size_t c) { ++count[c + 1]; });
+    for (std::size_t c = 0; c < ncell; ++c) count[c + 1] += count[c];
+    start_ = count;
+    packed_.resize(static_cast<std::size_t>(start_.back()));
+    ids_.resize(packed_.size());
+    std::vector<int> fill(start_.begin(), start_.end() - 1);
+    for_cells(boxes, [&](std::size_t i, std::size_t c) {
+      const auto& b = boxes[i];
+      const auto k = static_cast<std::size_t>(fill[c]++);
+      packed_[k] = {{b.lo.x(), b.lo.y(), b.lo.z()}, {b.hi.x(), b.hi.y(), b.hi.z()}};
+      ids_[k] = static_cast<int>(i);
+    });
+    zlo_.assign(ncell, std::numeric_limits<S>::infinity());
+    zhi_.assign(ncell, -std::numeric_limits<S>::infinity());
+    for (std::size_t c = 0; c < ncell; ++c) {
+      for (int k = start_[c]; k < start_[c + 1]; ++k) {
+        zlo_[c] = std::min(zlo_[c], packed_[static_cast<std::size_t>(k)].lo[2]);
+        zhi_[c] = std::max(zhi_[c], packed_[static_cast<std::size_t>(k)].hi[2]);
+      }
+    }
+  }
+
+  std::size_t num_boxes() const { return num_boxes_; }
+  int cells_x() const { return nx_; }
+  int cells_y() const { return ny_; }
+  S cell_size() const { return cell_; }
+  /// The box that bounds every solid (empty for no boxes).
+  const core::Aabb<S>& bounds() const { return bounds_; }
+
+  /// The first t ∈ [0, t_max] at which the ray meets a solid (t = 0 when it starts inside one),
+  /// or +∞. Equals `brute_raycast` over the same boxes.
+  S raycast(const core::Ray<S>& ray, S t_max) const {
+    constexpr S inf = std::numeric_limits<S>::infinity();
+    if (num_boxes_ == 0) return inf;
+    const S o[3] = {ray.origin.x(), ray.origin.y(), ray.origin.z()};
+    const S d[3] = {ray.direction.x(), ray.direction.y(), ray.direction.z()};
+    const S inv[3] = {S(1) / d[0], S(1) / d[1], S(1) / d[2]};
+    // clip to the world's bounds
+    S t_enter = 0;
+    if (!detail::slab_hit(bounds_.lo.data(), bounds_.hi.data(), o, inv, S(0), t_max, t_enter))
+      return inf;
+    S t_exit = t_max;
+    for (int a = 0; a < 3; ++a) {
+      const S t0 = (bounds_.lo[a] - o[a]) * inv[a];
+      const S t1 = (bounds_.hi[a] - o[a]) * inv[a];
+      const S far = t0 > t1 ? t0 : t1;
+      t_exit = far < t_exit ? far : t_exit;
+    }
+    // the cell holding the entry point, then a 2-D DDA
+    const S ex = o[0] + t_enter * d[0], ey = o[1] + t_enter * d[1];
+    int ix = std::clamp(static_cast<int>(std::floor((ex - origin_.x()) * inv_cell_)), 0, nx_ - 1);
+    int iy = std::clamp(static_cast<int>(std::floor((ey - origin_.y()) * inv_cell_)), 0, ny_ - 1);
+    const int step_x = d[0] > 0 ? 1 : -1;
+    const int step_y = d[1] > 0 ? 1 : -1;
+    const S dtx = d[0] != 0 ? std::abs(cell_ * inv[0]) : inf;
+    const S dty = d[1] != 0 ? std::abs(cell_ * inv[1]) : inf;
+    S next_x = d[0] != 0 ? (origin_.x() + S(ix + (d[0] > 0)) * cell_ - o[0]) * inv[0] : inf;
+    S next_y = d[1] != 0 ? (origin_.y() + S(iy + (d[1] > 0)) * cell_ - o[1]) * inv[1] : inf;
+    S best = inf;
+    S t_cell = t_enter;
+    while (true) {
+      const S t_out = std::min({next_x, next_y, t_exit});
+      const std::size_t c = static_cast<std::size_t>(iy) * static_cast<std::size_t>(nx_) +
+                            static_cast<std::size_t>(ix);
+      // skip the cell when the ray's z over it misses the cell's z-range
+      const S za = o[2] + t_cell * d[2], zb = o[2] + t_out * d[2];
+      const S zmin = za < zb ? za : zb, zmax = za < zb ? zb : za;
+      if (zmax >= zlo_[c] && zmin <= zhi_[c]) {
+        S t_hi = best < t_max ? best : t_max;
+        for (int k = start_[c], e = start_[c + 1]; k < e; ++k) {
+          const Packed& b = packed_[static_cast<std::size_t>(k)];
+          S t = 0;
+          if (detail::slab_hit(b.lo, b.hi, o, inv, S(0), t_hi, t)) best = t_hi = t;
+        }
+      }
+      if (best <= t_out || t_out >= t_exit) break;
+      t_cell = t_out;
+      if (next_x < next_y) {
+        ix += step_x;
+        next_x += dtx;
+        if (ix < 0 || ix >= nx_) break;
+      } else {
+        iy += step_y;
+        next_y += dty;
+        if (iy < 0 || iy >= ny_) break;
+      }
+    }
+    return best <= t_max ? best : inf;
+  }
+
+  /// The highest box top over (x, y), or −∞. Equals `brute_height_at`.
+  S height_at(S x, S y) const {
+    S h = -std::numeric_limits<S>::infinity();
+    const long c = cell_of(x, y);
+    if (c < 0) return h;
+    for (int k = start_[static_cast<std::size_t>(c)]; k < start_[static_cast<std::size_t>(c) + 1];
+         ++k) {
+      const Packed& b = packed_[static_cast<std::size_t>(k)];
+      if (x >= b.lo[0] && x <= b.hi[0] && y >= b.lo[1] && y <= b.hi[1]) h = std::max(h, b.hi[2]);
+    }
+    return h;
+  }
+
+  /// Whether p lies in a solid (closed boxes). Equals `brute_inside`.
+  bool inside(const Vec3<S>& p) const {
+    const long c = cell_of(p.x(), p.y());
+    if (c < 0) return false;
+    for (int k = start_[static_cast<std::size_t>(c)]; k < start_[static_cast<std::size_t>(c) + 1];
+         ++k) {
+      const Packed& b = packed_[static_cast<std::size_t>(k)];
+      if (p.x() >= b.lo[0] && p.x() <= b.hi[0] && p.y() >= b.lo[1] && p.y() <= b.hi[1] &&
+          p.z() >= b.lo[2] && p.z() <= b.hi[2])
+        return true;
+    }
+    return false;
+  }
+
+  /// The signed distance of `brute_signed_distance`, searching squares of growing radius around
+  /// p until the best distance found lies within the square (so no unvisited box can be nearer).
+  S signed_distance(const Vec3<S>& p) const {
+    S best = std::numeric_limits<S>::infinity();
+    if (num_boxes_ == 0) return best;
+    const S reach = (bounds_.size().template head<2>()).norm() +
+                    (p.template head<2>() - bounds_.center().template head<2>()).norm();
+    for (S r = cell_; ; r *= 2) {
+      best = std::numeric_limits<S>::infinity();
+      visit_rect(p.x() - r, p.x() + r, p.y() - r, p.y() + r, [&](const Packed& b) {
+        core::Aabb<S> a{Vec3<S>(b.lo[0], b.lo[1], b.lo[2]), Vec3<S>(b.hi[0], b.hi[1], b.hi[2])};
+        best = std::min(best, a.signed_distance(p));
+      });
+      if (best <= r || r > reach) return best;
+    }
+  }
+
+  /// Calls fn(packed box) for each box listed in a cell overlapping [x0, x1] × [y0, y1]; a box
+  /// spanning several cells is visited once per cell.
+  template <class Fn>
+  void visit_rect(S x0, S x1, S y0, S y1, Fn&& fn) const {
+    if (num_boxes_ == 0) return;
+    const int ix0 = std::max(0, cell_index(x0, origin_.x()));
+    const int ix1 = std::min(nx_ - 1, cell_index(x1, origin_.x()));
+    const int iy0 = std::max(0, cell_index(y0, origin_.y()));
+    const int iy1 = std::min(ny_ - 1, cell_index(y1, origin_.y()));
+    for (int iy = iy0; iy <= iy1; ++iy) {
+      for (int ix = ix0; ix <= ix1; ++ix) {
+        const std::size_t c = static_cast<std::size_t>(iy) * static_cast<std::size_t>(nx_) +
+                              static_cast<std::size_t>(ix);
+        for (int k = start_[c]; k < start_[c + 1]; ++k) fn(packed_[static_cast<std::size_t>(k)]);
+      }
+    }
+  }
+
+ private:
+  int cell_index(S v, S o) const {
+    const S f = std::floor((v - o) * inv_cell_);
+    // clamp before the cast: far-away or infinite coordinates must not overflow int
+    return static_cast<int>(std::clamp(f, S(-1), S(std::max(nx_, ny_))));
+  }
+  long cell_of(S x, S y) const {
+    if (num_boxes_ == 0) return -1;
+    const int ix = cell_index(x, origin_.x()), iy = cell_index(y, origin_.y());
+    if (ix < 0 || ix >= nx_ || iy < 0 || iy >= ny_) return -1;
+    return long(iy) * nx_ + ix;
+  }
+  template <class Fn>
+  void for_cells(const std::vector<core::Aabb<S>>& boxes, Fn&& fn) const {
+    for (std::size_t i = 0; i < boxes.size(); ++i) {
+      const auto& b = boxes[i];
+      // a little padding: a DDA that rounds past a cell corner still meets the box
+      const S pad = cell_ * S(1e-3);
+      const int ix0 = std::max(0, cell_index(b.lo.x() - pad, origin_.x()));
+      const int ix1 = std::min(nx_ - 1, cell_index(b.hi.x() + pad, origin_.x()));
+      const int iy0 = std::max(0, cell_index(b.lo.y() - pad, origin_.y()));
+      const int iy1 = std::min(ny_ - 1, cell_index(b.hi.y() + pad, origin_.y()));
+      for (int iy = iy0; iy <= iy1; ++iy) {
+        for (int ix = ix0; ix <= ix1; ++ix) {
+          fn(i, static_cast<std::size_t>(iy) * static_cast<std::size_t>(nx_) +
+                    static_cast<std::size_t>(ix));
+        }
+      }
+    }
+  }
+
+  S cell_ = 1;
+  S inv_cell_ = 1;
+  Vec2<S> origin_ = Vec2<S>::Zero();
+  int nx_ = 0;
+  int ny_ = 0;
+  std::size_t num_boxes_ = 0;
+  core::Aabb<S> bounds_ = core::Aabb<S>::empty();
+  std::vector<int> start_{0};
+  std::vector<Packed> packed_;
+  std::vector<int> ids_;
+  std::vector<S> zlo_;
+  std::vector<S> zhi_;
+};
+
+}  // namespace wmloco::terrain
