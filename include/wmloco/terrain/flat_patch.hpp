@@ -3,6 +3,7 @@
 /// spawn points and goals): rejection sampling of points whose neighbourhood of a given radius is
 /// flat within a tolerance, checked on rings of points around each candidate.
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -37,7 +38,10 @@ void validate(const FlatPatchConfig<S>& cfg) {
 }
 
 /// Whether the patch of `cfg.radius` around (x, y) is flat: the heights at the centre and at
-/// every ring point differ by at most `cfg.max_height_diff` and none is missing (−∞).
+/// every ring point differ by at most `cfg.max_height_diff` and none is missing (−∞). For a
+/// world with a box index (`world.index()`), also no box meeting the disc has its top outside
+/// that band (conservative: a low box hidden under a high one rejects the patch) and the disc
+/// lies within the terrain's xy bounds, which makes the test exact on gap-free box terrain.
 template <Scalar S, class W>
   requires HeightQueryable<W, S>
 bool is_flat_patch(const FlatPatchConfig<S>& cfg, const W& world, S x, S y, S* height = nullptr) {
@@ -54,6 +58,23 @@ bool is_flat_patch(const FlatPatchConfig<S>& cfg, const W& world, S x, S y, S* h
       hi = std::max(hi, h);
       if (hi - lo > cfg.max_height_diff) return false;
     }
+  }
+  // for a box world the rings are not enough (a small box can poke in between ring points):
+  // reject any box meeting the disc whose top leaves the band, and discs leaving the terrain
+  if constexpr (requires { world.index().bounds(); }) {
+    const auto& idx = world.index();
+    const auto& bb = idx.bounds();
+    const S r = cfg.radius;
+    if (x - r < bb.lo.x() || x + r > bb.hi.x() || y - r < bb.lo.y() || y + r > bb.hi.y())
+      return false;
+    bool flat = true;
+    idx.visit_rect(x - r, x + r, y - r, y + r, [&](const auto& b) {
+      const S dx = std::max({b.lo[0] - x, S(0), x - b.hi[0]});
+      const S dy = std::max({b.lo[1] - y, S(0), y - b.hi[1]});
+      if (dx * dx + dy * dy <= r * r && std::abs(b.hi[2] - h0) > cfg.max_height_diff)
+        flat = false;
+    });
+    if (!flat) return false;
   }
   if (height) *height = h0;
   return true;
