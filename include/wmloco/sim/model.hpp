@@ -89,6 +89,7 @@ struct Model {
   double dt = 0.005;                 ///< physics time step [s]
   Vec3d gravity{0, 0, -9.81};        ///< [m/s²], world frame
   ContactConfig contact;             ///< solver settings
+  double max_speed = 1e3;            ///< |v|∞ above this flags a blow-up [rad/s, m/s]
   VecX<double> q0;                   ///< reference configuration (nq)
   std::string name;                  ///< model name
 

@@ -1,0 +1,225 @@
+#pragma once
+/// \file One physics step: semi-implicit Euler with implicit joint damping and armature, and
+/// soft velocity-level constraints (terrain contacts with Coulomb cone friction, joint limits,
+/// joint dry friction) solved by projected Gauss-Seidel on the Delassus operator.
+///
+/// With M̃ = H + dt·diag(damping + implicit_damping) the step solves
+///   M̃ (v⁺ − v) = dt (τ − C − damping∘v) + Jᵀλ,
+/// with impulses λ: normal λₙ ≥ 0 against a target separating velocity (a gap g > 0 may close
+/// in one step, −erp·g/dt pushes a penetration out), tangential ‖λₜ‖ ≤ μ λₙ, limits λ ≥ 0, dry
+/// friction |λ| ≤ frictionloss·dt. Then q⁺ = q ⊕ dt·v⁺.
+
+#include <cmath>
+
+#include <wmloco/core/check.hpp>
+#include <wmloco/sim/contact.hpp>
+#include <wmloco/sim/dynamics.hpp>
+#include <wmloco/sim/model.hpp>
+
+namespace wmloco::sim {
+
+/// Outcome of a step.
+enum class StepStatus {
+  ok,        ///< state finite and within `Model::max_speed`
+  blown_up,  ///< NaN / Inf or |v|∞ > max_speed: the state is unusable until a reset
+};
+
+/// Configuration-space integration q ⊕ dt·v: hinges add, a free joint moves by its body-frame
+/// velocity and rotates by exp(ω dt) on the right. `q_out` may alias `q`.
+inline void integrate(const Model& model, const ConstVecRef<double>& q,
+                      const ConstVecRef<double>& v, double dt, VecRef<double> q_out) {
+  for (const Body& b : model.bodies) {
+    if (b.joint == JointType::hinge) {
+      q_out[b.q_index] = q[b.q_index] + dt * v[b.v_index];
+    } else if (b.joint == JointType::free) {
+      const Quatd rot =
+          Quatd(q[b.q_index + 3], q[b.q_index + 4], q[b.q_index + 5], q[b.q_index + 6])
+              .normalized();
+      const Vec3d w = v.segment<3>(b.v_index);
+      const Vec3d p = q.segment<3>(b.q_index) + dt * (rot * v.segment<3>(b.v_index + 3));
+      const Vec3d turn = w * dt;
+      const double angle = turn.norm();
+      Quatd dq = Quatd::Identity();
+      if (angle > 0) dq = Quatd(Eigen::AngleAxis<double>(angle, turn / angle));
+      const Quatd next = (rot * dq).normalized();
+      q_out.segment<3>(b.q_index) = p;
+      q_out.segment<4>(b.q_index + 3) << next.w(), next.x(), next.y(), next.z();
+    }
+  }
+}
+
+namespace detail {
+
+inline void tangent_basis(const Vec3d& n, Vec3d& t1, Vec3d& t2) {
+  t1 = std::abs(n.x()) < 0.9 ? n.cross(Vec3d::UnitX()) : n.cross(Vec3d::UnitY());
+  t1.normalize();
+  t2 = n.cross(t1);
+}
+
+enum RowKind { normal_row = 0, tangent_row = 1, limit_row = 2, dry_friction_row = 3 };
+
+// the separating-velocity target of a unilateral row with signed gap s
+inline double gap_target(double s, double erp, double dt) { return s > 0 ? -s / dt : -erp * s / dt; }
+
+inline void add_row(Data& data, int kind, int owner, double target, double bound) {
+  const auto r = static_cast<std::size_t>(data.row_count);
+  data.row_kind[r] = kind;
+  data.row_owner[r] = owner;
+  data.row_target[data.row_count] = target;
+  data.row_bound[data.row_count] = bound;
+  ++data.row_count;
+}
+
+inline void build_rows(const Model& model, Data& data, double friction) {
+  const double dt = model.dt, erp = model.contact.erp;
+  data.row_count = 0;
+  for (int k = 0; k < data.contact_count; ++k) {
+    const Contact& c = data.contacts[static_cast<std::size_t>(k)];
+    const int body = model.geoms[static_cast<std::size_t>(c.geom)].body;
+    Vec3d t1, t2;
+    tangent_basis(c.normal, t1, t2);
+    const int r = data.row_count;
+    point_direction_jacobian(model, data, body, c.point, c.normal, data.jac.row(r));
+    point_direction_jacobian(model, data, body, c.point, t1, data.jac.row(r + 1));
+    point_direction_jacobian(model, data, body, c.point, t2, data.jac.row(r + 2));
+    add_row(data, normal_row, k, gap_target(c.distance, erp, dt), friction);
+    add_row(data, tangent_row, k, 0, friction);
+    add_row(data, tangent_row, k, 0, friction);
+  }
+  const double limit_margin = 0.05;  // rad: rows exist a little before the stop
+  for (const Body& b : model.bodies) {
+    if (b.joint != JointType::hinge) continue;
+    const double q = data.q[b.q_index];
+    if (b.limited && q - b.lower < limit_margin) {
+      data.jac.row(data.row_count).setZero();
+      data.jac(data.row_count, b.v_index) = 1;
+      add_row(data, limit_row, -1, gap_target(q - b.lower, erp, dt), 0);
+    }
+    if (b.limited && b.upper - q < limit_margin) {
+      data.jac.row(data.row_count).setZero();
+      data.jac(data.row_count, b.v_index) = -1;
+      add_row(data, limit_row, -1, gap_target(b.upper - q, erp, dt), 0);
+    }
+    if (b.frictionloss > 0) {
+      data.jac.row(data.row_count).setZero();
+      data.jac(data.row_count, b.v_index) = 1;
+      add_row(data, dry_friction_row, -1, 0, b.frictionloss * dt);
+    }
+  }
+}
+
+// projected Gauss-Seidel on (A + R) λ = target − J v_free with the row constraints
+inline void solve_rows(const Model& model, Data& data) {
+  const int m = data.row_count;
+  auto a = data.delassus.topLeftCorner(m, m);
+  auto w = data.row_velocity.head(m);
+  auto lambda = data.row_lambda.head(m);
+  lambda.setZero();
+  const double reg = model.contact.regularisation;
+  const auto apply = [&](int r, double delta) {
+    if (delta != 0) {
+      w += a.col(r) * delta;
+      lambda[r] += delta;
+    }
+  };
+  for (int it = 0; it < model.contact.iterations; ++it) {
+    for (int r = 0; r < m; ++r) {
+      const int kind = data.row_kind[static_cast<std::size_t>(r)];
+      const double arr = a(r, r) * (1 + reg) + 1e-12;
+      const double soft = reg * a(r, r);
+      const double step = (data.row_target[r] - w[r] - soft * lambda[r]) / arr;
+      if (kind == normal_row) {
+        apply(r, std::max(0.0, lambda[r] + step) - lambda[r]);
+        // the friction pair of this contact, projected on the cone ‖λₜ‖ ≤ μ λₙ
+        double t[2];
+        for (int j = 0; j < 2; ++j) {
+          const int rt = r + 1 + j;
+          const double at = a(rt, rt) * (1 + reg) + 1e-12;
+          t[j] = lambda[rt] + (-w[rt] - reg * a(rt, rt) * lambda[rt]) / at;
+        }
+        const double limit = data.row_bound[r] * lambda[r];
+        const double norm = std::hypot(t[0], t[1]);
+        if (norm > limit) {
+          const double s = norm > 0 ? limit / norm : 0;
+          t[0] *= s;
+          t[1] *= s;
+        }
+        apply(r + 1, t[0] - lambda[r + 1]);
+        apply(r + 2, t[1] - lambda[r + 2]);
+        r += 2;
+      } else if (kind == limit_row) {
+        apply(r, std::max(0.0, lambda[r] + step) - lambda[r]);
+      } else {
+        const double bound = data.row_bound[r];
+        apply(r, std::clamp(lambda[r] + step, -bound, bound) - lambda[r]);
+      }
+    }
+  }
+}
+
+}  // namespace detail
+
+/// Advances `data` by one step of `model.dt` against `terrain`.
+/// \param friction Coulomb coefficient of every contact of this step (e.g. terrain.friction,
+///        or a randomised one)
+/// \pre data.tau (nv) holds the applied generalised forces; data.implicit_damping (nv) the
+///      extra implicit damping (e.g. PD kd of unsaturated actuators), data.external_force
+/// \post data.q, data.v, data.time advanced; data.contacts, data.contact_force (per body,
+///       world [N]) and data.qacc describe the step
+/// \return `StepStatus::blown_up` when the new state is non-finite or too fast
+inline StepStatus step(const Model& model, Data& data, const BoxTerrain& terrain,
+                       double friction) {
+  const double dt = model.dt;
+  forward_kinematics(model, data, data.q, data.v);
+  detail::crba_from_kinematics(model, data);
+  data.qacc.setZero();
+  detail::rnea_from_kinematics(model, data, data.v, data.qacc, data.bias);
+  // implicit damping: H + dt·B on the left, −B v explicit on the right
+  for (const Body& b : model.bodies) {
+    if (b.joint != JointType::hinge) continue;
+    const int i = b.v_index;
+    const double damp = b.damping + data.implicit_damping[i];
+    data.mass_matrix(i, i) += dt * damp;
+    data.rhs[i] = -b.damping * data.v[i];
+  }
+  for (const Body& b : model.bodies)
+    if (b.joint == JointType::free) data.rhs.segment<6>(b.v_index).setZero();
+  data.rhs += data.tau - data.bias;
+  data.llt.compute(data.mass_matrix);
+  data.qacc = data.llt.solve(data.rhs);
+  data.v_free = data.v + dt * data.qacc;
+
+  collide(model, data, terrain);
+  detail::build_rows(model, data, friction);
+  for (auto& f : data.contact_force) f.setZero();
+  const int m = data.row_count;
+  if (m > 0) {
+    auto jac = data.jac.topRows(m);
+    auto minv_jt = data.minv_jt.leftCols(m);
+    minv_jt = jac.transpose();
+    data.llt.solveInPlace(minv_jt);
+    data.delassus.topLeftCorner(m, m).noalias() = jac * minv_jt;
+    data.row_velocity.head(m).noalias() = jac * data.v_free;
+    detail::solve_rows(model, data);
+    data.v_free.noalias() += minv_jt * data.row_lambda.head(m);
+    for (int k = 0; k < data.contact_count; ++k) {
+      const Contact& c = data.contacts[static_cast<std::size_t>(k)];
+      Vec3d t1, t2;
+      detail::tangent_basis(c.normal, t1, t2);
+      const int r = 3 * k;
+      const Vec3d impulse = c.normal * data.row_lambda[r] + t1 * data.row_lambda[r + 1] +
+                            t2 * data.row_lambda[r + 2];
+      data.contact_force[static_cast<std::size_t>(model.geoms[static_cast<std::size_t>(c.geom)]
+                                                      .body)] += impulse / dt;
+    }
+  }
+  data.qacc = (data.v_free - data.v) / dt;
+  data.v = data.v_free;
+  integrate(model, data.q, data.v, dt, data.q);
+  data.time += dt;
+  const bool finite = data.q.allFinite() && data.v.allFinite();
+  if (!finite || data.v.cwiseAbs().maxCoeff() > model.max_speed) return StepStatus::blown_up;
+  return StepStatus::ok;
+}
+
+}  // namespace wmloco::sim
