@@ -1,5 +1,3 @@
-#include <catch2/catch.hpp>
-
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
@@ -7,6 +5,8 @@
 #include <iterator>
 #include <string>
 #include <vector>
+
+#include <catch2/catch.hpp>
 
 #include <wmloco/core/image.hpp>
 
@@ -150,8 +150,7 @@ TEST_CASE("a gray PNG decodes back to its pixels", "[core][image]") {
   CHECK(d.pixels == im.pixels);
 }
 
-TEST_CASE("an RGB PNG larger than one stored block decodes back to its pixels",
-          "[core][image]") {
+TEST_CASE("an RGB PNG larger than one stored block decodes back to its pixels", "[core][image]") {
   // 200 × 120 × 3 + 120 filter bytes = 72120 bytes of scanlines: two stored blocks
   Image im = Image::blank(200, 120, 3);
   for (std::size_t i = 0; i < im.pixels.size(); ++i) im.pixels[i] = std::uint8_t(i * 31 % 251);
@@ -181,7 +180,8 @@ TEST_CASE("colormap runs dark to bright and clamps", "[core][image]") {
   // halfway between the first two stops
   CHECK(core::colormap(0.0625) == Rgb{70, 23, 103});
   auto luma = [](Rgb c) { return 0.299 * c.r + 0.587 * c.g + 0.114 * c.b; };
-  for (int i = 0; i < 20; ++i) CHECK(luma(core::colormap(i / 20.0)) < luma(core::colormap((i + 1) / 20.0)));
+  for (int i = 0; i < 20; ++i)
+    CHECK(luma(core::colormap(i / 20.0)) < luma(core::colormap((i + 1) / 20.0)));
 }
 
 TEST_CASE("rasteriser: lines, dots and upscaling touch the expected pixels", "[core][image]") {

@@ -1,0 +1,239 @@
+#pragma once
+/// \file The simulated head depth camera (WM-LOCO §2, an Intel RealSense D435 as configured by
+/// Hiking in the Wild): a pinhole camera ray-cast against any `terrain::RayCastable` world,
+/// batched over envs.
+///
+/// Frames. The mount frame (and camera frame) is x forward along the optical axis, y left,
+/// z up, fixed on the torso by `mount_position` and `mount_rpy`. Pixel u runs right (towards
+/// −y), v runs down (towards −z); pixel (u, v) looks through its centre (u + ½, v + ½), with
+/// the principal point at the image centre (W/2, H/2) and focal lengths
+/// fx = (W/2) / tan(hfov/2), fy = (H/2) / tan(vfov/2) (pixels; ≈ 32.27 and 32.28 by default).
+///
+/// Depth. Each pixel reads the z-depth of its first hit, the distance along the optical axis
+/// (not the ray length): the ray direction is (1, −(u+½−W/2)/fx, −(v+½−H/2)/fy) in the camera
+/// frame, so the cast's parameter t is the z-depth itself. A flat wall facing the camera reads
+/// the same value in every pixel.
+///
+/// Pipeline per pixel: cast with t_max = far; a miss reads `far`; a hit nearer than `near` is
+/// ignored and reads `far` as well (Hiking in the Wild drops such hits: the D435 returns no
+/// depth there) or, with `NearHits::clip`, reads `near`; optional Gaussian noise is added to
+/// hits; the result is clamped to [near, far] and, when `normalise`, divided by far, giving
+/// d / 2.5 ∈ [0.04, 1] with the defaults (a miss or an ignored hit reads exactly 1).
+///
+/// Only the pixels that survive the crop are cast (the default crop, the bottom half and
+/// central half of 64 × 36, is a quarter of the rays); `render_full` casts the whole image for
+/// viewing. Output images are columns of a pixels × envs matrix, row-major inside a column:
+/// pixel (u, v) of the crop sits at row v·crop_width + u.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+#include <span>
+#include <type_traits>
+#include <vector>
+
+#include <wmloco/core/check.hpp>
+#include <wmloco/core/eigen.hpp>
+#include <wmloco/core/geometry.hpp>
+#include <wmloco/core/rng.hpp>
+#include <wmloco/core/thread_pool.hpp>
+#include <wmloco/terrain/concepts.hpp>
+
+namespace wmloco::sensors {
+
+/// What a hit nearer than `DepthCameraConfig::near` reads.
+enum class NearHits {
+  ignore,  ///< as no return: the pixel reads `far` (Hiking in the Wild, the real D435)
+  clip,    ///< clamped: the pixel reads `near`
+};
+
+/// The depth camera: intrinsics, crop, range, mount and the optional noise model. Defaults are
+/// the paper's D435 settings (64 × 36, 89.5° × 58.3°, crop 32 × 18, 0.1–2.5 m, [0, 1]) with
+/// Hiking in the Wild's exact FOV and G1 head mount.
+template <Scalar S>
+struct DepthCameraConfig {
+  int width = 64;                         ///< rendered image width W (px)
+  int height = 36;                        ///< rendered image height H (px)
+  S hfov_deg = S(89.51);                  ///< horizontal field of view (degrees), in (0, 180)
+  S vfov_deg = S(58.29);                  ///< vertical field of view (degrees), in (0, 180)
+  int crop_u0 = 16;                       ///< first column kept (central half: (64 − 32) / 2)
+  int crop_v0 = 18;                       ///< first row kept (bottom half: 36 − 18)
+  int crop_width = 32;                    ///< columns kept (px)
+  int crop_height = 18;                   ///< rows kept (px)
+  S near = S(0.1);                        ///< nearest valid z-depth (m)
+  S far = S(2.5);                         ///< farthest z-depth (m); misses read this
+  NearHits near_hits = NearHits::ignore;  ///< what a hit nearer than `near` reads
+  bool normalise = true;                  ///< output z-depth / far ∈ [0, 1] (else metres)
+  /// camera origin in the torso frame (m): Hiking in the Wild's G1 head mount
+  Vec3<S> mount_position = Vec3<S>(S(0.049), S(0.01), S(0.438));
+  /// mount roll, pitch, yaw (rad) relative to the torso, R = Rz·Ry·Rx; positive pitch looks
+  /// down (48° by default)
+  Vec3<S> mount_rpy = Vec3<S>(S(0), S(48 * std::numbers::pi / 180), S(0));
+  S noise_std = 0;  ///< std of additive Gaussian noise on hit depths (m); 0 = off
+};
+
+/// A validated camera with its rays precomputed. Immutable once built; share it across threads.
+template <Scalar S>
+class DepthCamera {
+ public:
+  using Config = DepthCameraConfig<S>;
+
+  explicit DepthCamera(const Config& config = {}) : config_(config) {
+    const Config& c = config_;
+    WMLOCO_REQUIRE(c.width > 0, "DepthCameraConfig.width must be > 0, got ", c.width);
+    WMLOCO_REQUIRE(c.height > 0, "DepthCameraConfig.height must be > 0, got ", c.height);
+    WMLOCO_REQUIRE(c.hfov_deg > 0 && c.hfov_deg < 180,
+                   "DepthCameraConfig.hfov_deg must be in (0, 180), got ", c.hfov_deg);
+    WMLOCO_REQUIRE(c.vfov_deg > 0 && c.vfov_deg < 180,
+                   "DepthCameraConfig.vfov_deg must be in (0, 180), got ", c.vfov_deg);
+    WMLOCO_REQUIRE(c.crop_width > 0 && c.crop_height > 0,
+                   "DepthCameraConfig crop must be non-empty, got crop_width = ", c.crop_width,
+                   ", crop_height = ", c.crop_height);
+    WMLOCO_REQUIRE(c.crop_u0 >= 0 && c.crop_u0 + c.crop_width <= c.width,
+                   "DepthCameraConfig crop columns [", c.crop_u0, ", ", c.crop_u0 + c.crop_width,
+                   ") exceed the image width ", c.width);
+    WMLOCO_REQUIRE(c.crop_v0 >= 0 && c.crop_v0 + c.crop_height <= c.height,
+                   "DepthCameraConfig crop rows [", c.crop_v0, ", ", c.crop_v0 + c.crop_height,
+                   ") exceed the image height ", c.height);
+    WMLOCO_REQUIRE(c.near >= 0 && c.near < c.far, "DepthCameraConfig clip range must satisfy ",
+                   "0 <= near < far, got near = ", c.near, ", far = ", c.far);
+    WMLOCO_REQUIRE(c.noise_std >= 0, "DepthCameraConfig.noise_std must be >= 0, got ", c.noise_std);
+    const S to_rad = S(std::numbers::pi / 180);
+    fx_ = S(c.width) / 2 / std::tan(c.hfov_deg * to_rad / 2);
+    fy_ = S(c.height) / 2 / std::tan(c.vfov_deg * to_rad / 2);
+    mount_ = {c.mount_position,
+              core::quat_from_rpy(c.mount_rpy.x(), c.mount_rpy.y(), c.mount_rpy.z())};
+    directions_.resize(3, Index(c.width) * c.height);
+    for (int v = 0; v < c.height; ++v)
+      for (int u = 0; u < c.width; ++u) directions_.col(Index(v) * c.width + u) = direction(u, v);
+  }
+
+  const Config& config() const { return config_; }
+  S fx() const { return fx_; }
+  S fy() const { return fy_; }
+  /// The mount: camera frame in the torso frame.
+  const core::Pose<S>& mount() const { return mount_; }
+  /// Pixels of one cropped image (crop_width · crop_height).
+  Index crop_pixels() const { return Index(config_.crop_width) * config_.crop_height; }
+  /// Pixels of one full image (width · height).
+  Index full_pixels() const { return Index(config_.width) * config_.height; }
+
+  /// Camera-frame direction through pixel (u, v) of the full image; its x component is 1, so
+  /// a ray parameter along it is a z-depth.
+  Vec3<S> direction(int u, int v) const {
+    const S cu = S(config_.width) / 2, cv = S(config_.height) / 2;
+    return {S(1), -(S(u) + S(0.5) - cu) / fx_, -(S(v) + S(0.5) - cv) / fy_};
+  }
+
+  /// Renders the window [u0, u0 + w) × [v0, v0 + h) of the full image seen from the camera
+  /// pose `camera` (world frame) into `out` (h·w values, row-major). `rng` is used only when
+  /// noise is on.
+  template <class World>
+  requires terrain::RayCastable<World, S>
+  void render_window(const World& world, const core::Pose<S>& camera, int u0, int v0, int w, int h,
+                     S* out, core::Rng* rng) const {
+    const Config& c = config_;
+    const S scale = c.normalise ? S(1) / c.far : S(1);
+    core::Ray<S> ray{camera.position, Vec3<S>::UnitX()};
+    for (int v = v0; v < v0 + h; ++v)
+      for (int u = u0; u < u0 + w; ++u) {
+        ray.direction = camera.rotation * directions_.col(Index(v) * c.width + u);
+        S d = static_cast<S>(world.raycast(ray, c.far));
+        if (!(d <= c.far)) {
+          d = c.far;  // a miss (+inf)
+        } else if (d < c.near) {
+          d = c.near_hits == NearHits::ignore ? c.far : c.near;
+        } else if (c.noise_std > 0) {
+          d += c.noise_std * rng->template normal<S>();
+        }
+        d = std::clamp(d, c.near, c.far);
+        *out++ = d * scale;
+      }
+  }
+
+ private:
+  Config config_;
+  S fx_ = 0, fy_ = 0;
+  core::Pose<S> mount_;
+  MatX<S> directions_;  // 3 × (W·H) camera-frame directions, x component 1
+};
+
+namespace detail {
+
+template <Scalar S, class World>
+void render_batch(const DepthCamera<S>& camera, const World& world,
+                  std::span<const core::Pose<S>> torso, bool full,
+                  std::type_identity_t<MatRef<S>> out, core::ThreadPool& pool, core::Rng* rng) {
+  const auto& c = camera.config();
+  const Index n = static_cast<Index>(torso.size());
+  const Index pixels = full ? camera.full_pixels() : camera.crop_pixels();
+  WMLOCO_REQUIRE(out.rows() == pixels && out.cols() == n, "depth render: out must be ", pixels,
+                 " × ", n, " (pixels × envs), got ", out.rows(), " × ", out.cols());
+  WMLOCO_REQUIRE(c.noise_std == 0 || rng != nullptr, "depth render: noise_std = ", c.noise_std,
+                 " needs an Rng");
+  // one draw from the caller's stream keys this call; env e then uses its own child stream,
+  // so the noise does not depend on how envs are cut over threads
+  const std::uint64_t key = rng != nullptr ? rng->next_u64() : 0;
+  const int u0 = full ? 0 : c.crop_u0, v0 = full ? 0 : c.crop_v0;
+  const int w = full ? c.width : c.crop_width, h = full ? c.height : c.crop_height;
+  pool.parallel_for(n, [&](Index begin, Index end, int) {
+    for (Index e = begin; e < end; ++e) {
+      core::Rng env_rng = core::Rng(key).split(static_cast<std::uint64_t>(e));
+      const core::Pose<S> cam = torso[static_cast<std::size_t>(e)] * camera.mount();
+      camera.render_window(world, cam, u0, v0, w, h, out.col(e).data(),
+                           rng != nullptr ? &env_rng : nullptr);
+    }
+  });
+}
+
+}  // namespace detail
+
+/// Renders the cropped depth image of every env: `torso` holds N torso poses (world frame),
+/// `out` is crop_pixels × N (one image per column, row-major, see the file comment). Results
+/// do not depend on the pool's thread count. Requires `noise_std == 0` (use the Rng overload).
+template <Scalar S, class World>
+requires terrain::RayCastable<World, S>
+void render(const DepthCamera<S>& camera, const World& world, std::span<const core::Pose<S>> torso,
+            std::type_identity_t<MatRef<S>> out, core::ThreadPool& pool) {
+  detail::render_batch(camera, world, torso, false, out, pool, nullptr);
+}
+
+/// As `render`, with the noise model drawing from `rng` (one draw advances it per call; env e
+/// uses a child stream, so results do not depend on the thread count).
+template <Scalar S, class World>
+requires terrain::RayCastable<World, S>
+void render(const DepthCamera<S>& camera, const World& world, std::span<const core::Pose<S>> torso,
+            std::type_identity_t<MatRef<S>> out, core::ThreadPool& pool, core::Rng& rng) {
+  detail::render_batch(camera, world, torso, false, out, pool, &rng);
+}
+
+/// Renders the full width × height image of every env (`out`: full_pixels × N), for viewing
+/// and for checking the crop; the observation pipeline uses `render`.
+template <Scalar S, class World>
+requires terrain::RayCastable<World, S>
+void render_full(const DepthCamera<S>& camera, const World& world,
+                 std::span<const core::Pose<S>> torso, std::type_identity_t<MatRef<S>> out,
+                 core::ThreadPool& pool) {
+  detail::render_batch(camera, world, torso, true, out, pool, nullptr);
+}
+
+/// Crops full images (full_pixels × N, as `render_full` writes them) to the configured window
+/// (`out`: crop_pixels × N).
+template <Scalar S>
+void crop(const DepthCamera<S>& camera, const std::type_identity_t<ConstMatRef<S>>& full,
+          std::type_identity_t<MatRef<S>> out) {
+  const auto& c = camera.config();
+  WMLOCO_REQUIRE(full.rows() == camera.full_pixels(), "crop: full images must have ",
+                 camera.full_pixels(), " rows, got ", full.rows());
+  WMLOCO_REQUIRE(out.rows() == camera.crop_pixels() && out.cols() == full.cols(),
+                 "crop: out must be ", camera.crop_pixels(), " × ", full.cols(), ", got ",
+                 out.rows(), " × ", out.cols());
+  for (Index e = 0; e < full.cols(); ++e)
+    for (int v = 0; v < c.crop_height; ++v)
+      for (int u = 0; u < c.crop_width; ++u)
+        out(Index(v) * c.crop_width + u, e) =
+            full(Index(v + c.crop_v0) * c.width + u + c.crop_u0, e);
+}
+
+}  // namespace wmloco::sensors
