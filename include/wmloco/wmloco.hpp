@@ -2,3 +2,4 @@
 /// \file Everything in wmloco. Meant for examples and quick experiments; library and test code
 /// include the module headers they use.
 #include <wmloco/core.hpp>
+#include <wmloco/nn.hpp>
