@@ -1,0 +1,210 @@
+// anchors: embree
+// Depth-camera ray casting, one thread: 64 × 36 pinhole rays (89.5° × 58.3°, the D435 of the
+// paper) from many poses above a tile, pitched down-forward, clipped at 2.5 m. Ours (uniform-grid
+// index, slab tests) against Embree 3 on the same boxes as triangles (12 per box): rtcIntersect1
+// and the 8- and 16-ray packet APIs. Also ours against a brute-force loop over all boxes.
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include <support/bench.hpp>
+#include <wmloco/terrain/world.hpp>
+
+#ifdef WMLOCO_HAVE_EMBREE
+#include <embree3/rtcore.h>
+#endif
+
+using namespace wmloco;
+using S = float;
+
+namespace {
+
+constexpr int width = 64, height = 36;
+constexpr S t_max = 2.5f;
+
+struct Rays {
+  std::vector<core::Ray<S>> rays;
+  std::size_t size() const { return rays.size(); }
+};
+
+// `poses` camera poses over `region`, 1.2 m above the ground, pitched 48° down, yaw ±0.4 rad
+Rays camera_rays(const core::Rect<S>& region, int poses, core::Rng& rng) {
+  const S fx = S(width / 2) / std::tan(S(89.5 * std::numbers::pi / 360));
+  const S fy = S(height / 2) / std::tan(S(58.3 * std::numbers::pi / 360));
+  Rays out;
+  out.rays.reserve(std::size_t(poses) * width * height);
+  for (int p = 0; p < poses; ++p) {
+    const Vec3<S> pos(rng.uniform(region.lo.x(), region.hi.x()),
+                      rng.uniform(region.lo.y(), region.hi.y()), rng.uniform(1.1f, 1.3f));
+    const Quat<S> q = core::quat_from_rpy(S(0), S(48 * std::numbers::pi / 180),
+                                          rng.uniform(-0.4f, 0.4f));
+    for (int v = 0; v < height; ++v) {
+      for (int u = 0; u < width; ++u) {
+        // camera looks along body x; image u → −y, v → −z
+        const Vec3<S> d(1, -(S(u) + 0.5f - width / 2) / fx, -(S(v) + 0.5f - height / 2) / fy);
+        out.rays.push_back({pos, (q * d).normalized()});
+      }
+    }
+  }
+  return out;
+}
+
+#ifdef WMLOCO_HAVE_EMBREE
+struct Embree {
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr;
+
+  explicit Embree(const std::vector<core::Aabb<S>>& boxes) {
+    device = rtcNewDevice("threads=1");
+    scene = rtcNewScene(device);
+    RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(
+        g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), 8 * boxes.size()));
+    auto* f = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+        g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), 12 * boxes.size()));
+    constexpr unsigned faces[12][3] = {{0, 2, 3}, {0, 3, 1}, {4, 5, 7}, {4, 7, 6},
+                                       {0, 1, 5}, {0, 5, 4}, {2, 6, 7}, {2, 7, 3},
+                                       {0, 4, 6}, {0, 6, 2}, {1, 3, 7}, {1, 7, 5}};
+    for (std::size_t i = 0; i < boxes.size(); ++i) {
+      const auto& b = boxes[i];
+      for (int k = 0; k < 8; ++k) {
+        v[24 * i + 3 * k + 0] = k & 1 ? b.hi.x() : b.lo.x();
+        v[24 * i + 3 * k + 1] = k & 2 ? b.hi.y() : b.lo.y();
+        v[24 * i + 3 * k + 2] = k & 4 ? b.hi.z() : b.lo.z();
+      }
+      for (int t = 0; t < 12; ++t)
+        for (int c = 0; c < 3; ++c) f[36 * i + 3 * t + c] = unsigned(8 * i) + faces[t][c];
+    }
+    rtcCommitGeometry(g);
+    rtcAttachGeometry(scene, g);
+    rtcReleaseGeometry(g);
+    rtcCommitScene(scene);
+  }
+  ~Embree() {
+    rtcReleaseScene(scene);
+    rtcReleaseDevice(device);
+  }
+
+  S cast1(const core::Ray<S>& r) const {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    RTCRayHit rh{};
+    rh.ray.org_x = r.origin.x();
+    rh.ray.org_y = r.origin.y();
+    rh.ray.org_z = r.origin.z();
+    rh.ray.dir_x = r.direction.x();
+    rh.ray.dir_y = r.direction.y();
+    rh.ray.dir_z = r.direction.z();
+    rh.ray.tnear = 0;
+    rh.ray.tfar = t_max;
+    rh.ray.mask = ~0u;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(scene, &ctx, &rh);
+    return rh.hit.geomID == RTC_INVALID_GEOMETRY_ID ? INFINITY : rh.ray.tfar;
+  }
+
+  template <int N, class Packet>
+  void cast_n(const core::Ray<S>* r, S* t, void (*fn)(const int*, RTCScene, RTCIntersectContext*,
+                                                     Packet*)) const {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    alignas(64) Packet p{};
+    alignas(64) int valid[N];
+    for (int i = 0; i < N; ++i) {
+      valid[i] = -1;
+      p.ray.org_x[i] = r[i].origin.x();
+      p.ray.org_y[i] = r[i].origin.y();
+      p.ray.org_z[i] = r[i].origin.z();
+      p.ray.dir_x[i] = r[i].direction.x();
+      p.ray.dir_y[i] = r[i].direction.y();
+      p.ray.dir_z[i] = r[i].direction.z();
+      p.ray.tnear[i] = 0;
+      p.ray.tfar[i] = t_max;
+      p.ray.mask[i] = ~0u;
+      p.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+    }
+    fn(valid, scene, &ctx, &p);
+    for (int i = 0; i < N; ++i)
+      t[i] = p.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID ? INFINITY : p.ray.tfar[i];
+  }
+};
+#endif
+
+void run_case(const std::string& name, const terrain::World<S>& world, const Rays& rays) {
+  const std::size_t n = rays.size();
+  std::vector<S> ours(n), other(n);
+  const double s_ours = bench::seconds_per_call([&] {
+    for (std::size_t i = 0; i < n; ++i) ours[i] = world.raycast(rays.rays[i], t_max);
+    bench::keep(ours);
+  }, 5);
+  const double s_brute = bench::seconds_per_call([&] {
+    for (std::size_t i = 0; i < n; ++i)
+      other[i] = terrain::brute_raycast(world.boxes(), rays.rays[i], t_max);
+    bench::keep(other);
+  }, 5);
+  std::size_t mismatch = 0;
+  for (std::size_t i = 0; i < n; ++i) mismatch += !(ours[i] == other[i]);
+  std::printf("# %s: %zu boxes, %zu rays, %zu index-vs-brute mismatches\n", name.c_str(),
+              world.boxes().size(), n, mismatch);
+  const double rate = double(n) / s_ours;
+  bench::report("terrain.raycast", name + " vs brute force", rate, double(n) / s_brute,
+                "brute_force_boxes", "rays/s");
+#ifdef WMLOCO_HAVE_EMBREE
+  const Embree em(world.boxes());
+  const double s_e1 = bench::seconds_per_call([&] {
+    for (std::size_t i = 0; i < n; ++i) other[i] = em.cast1(rays.rays[i]);
+    bench::keep(other);
+  }, 5);
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const bool both_miss = std::isinf(ours[i]) && std::isinf(other[i]);
+    differ += !both_miss && !(std::abs(ours[i] - other[i]) < 1e-3f);
+  }
+  std::printf("# %s: %zu of %zu rays differ from Embree by more than 1 mm\n", name.c_str(), differ,
+              n);
+  bench::report("terrain.raycast", name + " vs embree rtcIntersect1", rate, double(n) / s_e1,
+                "embree3_intersect1", "rays/s");
+  const double s_e8 = bench::seconds_per_call([&] {
+    for (std::size_t i = 0; i + 8 <= n; i += 8)
+      em.cast_n<8, RTCRayHit8>(&rays.rays[i], &other[i], rtcIntersect8);
+    bench::keep(other);
+  }, 5);
+  bench::report("terrain.raycast", name + " vs embree rtcIntersect8", rate, double(n) / s_e8,
+                "embree3_intersect8", "rays/s");
+  const double s_e16 = bench::seconds_per_call([&] {
+    for (std::size_t i = 0; i + 16 <= n; i += 16)
+      em.cast_n<16, RTCRayHit16>(&rays.rays[i], &other[i], rtcIntersect16);
+    bench::keep(other);
+  }, 5);
+  bench::report("terrain.raycast", name + " vs embree rtcIntersect16", rate, double(n) / s_e16,
+                "embree3_intersect16", "rays/s");
+#else
+  std::printf("# %s: Embree not found, anchor skipped\n", name.c_str());
+#endif
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const bool quick = argc > 1 && std::string(argv[1]) == "--quick";
+  const int poses = quick ? 50 : 400;
+  terrain::WorldConfig<S> cfg;
+  core::Rng rng(2026);
+  for (const auto cls : {terrain::TerrainClass::stairs, terrain::TerrainClass::stones}) {
+    const auto world = terrain::make_single_tile_world(
+        terrain::make_tier_tile(cfg, cls, terrain::Tier::hard, terrain::Split::eval, 1));
+    const auto& t = world.tile(0, 0);
+    // poses from the spawn side to the goal, over the middle of the tile
+    const core::Rect<S> region{Vec2<S>(t.origin.x() + 0.5f, t.origin.y() + 3),
+                               Vec2<S>(t.goal.x, t.origin.y() + 5)};
+    run_case(std::string(terrain::class_name(cls)) + "_hard_tile", world,
+             camera_rays(region, poses, rng));
+  }
+  // the whole 10 × 4 training grid: where the index pays against brute force
+  const auto grid = terrain::make_grid_world(cfg, terrain::Split::train, 1);
+  const core::Rect<S> all{Vec2<S>(0.5f, 0.5f), Vec2<S>(79.5f, 31.5f)};
+  run_case("grid_10x4", grid, camera_rays(all, poses, rng));
+  return 0;
+}
