@@ -4,6 +4,7 @@
 #include <wmloco/autodiff/elementwise.hpp>
 #include <wmloco/autodiff/finite_diff.hpp>
 #include <wmloco/autodiff/linalg.hpp>
+#include <wmloco/autodiff/losses.hpp>
 #include <wmloco/autodiff/norm.hpp>
 #include <wmloco/autodiff/reduce.hpp>
 #include <wmloco/autodiff/shape.hpp>

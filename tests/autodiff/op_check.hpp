@@ -13,6 +13,10 @@ namespace wmloco::test {
 
 namespace ad = wmloco::autodiff;
 
+/// The scalar of a tape, for generic build lambdas: `using S = scalar_of<decltype(t)>;`.
+template <class T>
+using scalar_of = typename std::remove_cvref_t<T>::value_type;
+
 /// A matrix of normal draws from a fixed seed.
 inline MatX<double> randn(Index rows, Index cols, std::uint64_t seed, double scale = 1,
                           double shift = 0) {

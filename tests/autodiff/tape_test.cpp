@@ -63,3 +63,101 @@ TEST_CASE("rewinding reuses memory: a repeated step allocates no new blocks", "[
     if (step > 0) CHECK(t.capacity_scalars() == cap);
   }
 }
+
+TEST_CASE("a node used twice accumulates both gradient paths", "[autodiff][tape]") {
+  ad::Tape<double> t;
+  MatX<double> xv(2, 2);
+  xv << 1, -2, 0.5, 3;
+  const auto x = t.input(xv);
+  // d/dx Σ (x ⊙ x + 3x) = 2x + 3, through two uses in mul and one in affine
+  const auto y = ad::add(t, ad::mul(t, x, x), ad::scale(t, x, 3.0));
+  t.backward(ad::sum(t, y));
+  CHECK(MatX<double>(t.grad(x)).isApprox((2 * xv.array() + 3).matrix()));
+}
+
+TEST_CASE("zero_grad clears op and input gradients but not parameters", "[autodiff][tape]") {
+  ad::Tape<double> t;
+  MatX<double> w = MatX<double>::Constant(2, 2, 0.5), dw = MatX<double>::Zero(2, 2);
+  const MatX<double> xv = MatX<double>::Ones(2, 3);
+  const auto x = t.input(xv);
+  const auto loss = ad::sum(t, ad::matmul(t, t.param(w, dw), x));
+  t.backward(loss);
+  const MatX<double> first_dx = t.grad(x), first_dw = dw;
+  REQUIRE(!first_dx.isZero());
+  t.zero_grad();
+  CHECK(t.grad(x).isZero());
+  CHECK(t.grad(loss).isZero());
+  CHECK(dw == first_dw);  // the caller owns parameter gradients
+  // a clean second sweep reproduces the input gradient and accumulates into the parameter's
+  t.backward(loss);
+  CHECK(MatX<double>(t.grad(x)).isApprox(first_dx));
+  CHECK(dw.isApprox(2 * first_dw));
+}
+
+TEST_CASE("views and params are the caller's memory, not copies", "[autodiff][tape]") {
+  ad::Tape<float> t;
+  MatX<float> w = MatX<float>::Ones(3, 2), dw = MatX<float>::Zero(3, 2);
+  VecX<float> b = VecX<float>::Ones(3), db = VecX<float>::Zero(3);
+  const MatX<float> x = MatX<float>::Ones(2, 4);
+  std::vector<float> flat(6, 1.0f), dflat(6, 0.0f);
+  const auto vw = t.param(w, dw), vb = t.param(b, db), vx = t.view(x);
+  const auto vf = t.param(flat.data(), dflat.data(), 3, 2);
+  const auto vr = t.view(x.data(), 4, 2);
+  CHECK(t.node(vw).value == w.data());
+  CHECK(t.node(vw).grad == dw.data());
+  CHECK(t.node(vb).value == b.data());
+  CHECK(t.node(vb).grad == db.data());
+  CHECK(t.node(vx).value == x.data());
+  CHECK(!t.requires_grad(vx));
+  CHECK(t.node(vf).value == flat.data());
+  CHECK(t.node(vr).value == x.data());
+  t.backward(ad::sum(t, ad::add(t, ad::linear(t, vw, vx, vb), ad::linear(t, vf, vx))));
+  // gradients landed in the caller's buffers: d/dW Σ W·x = 1·xᵀ = 4 per entry
+  CHECK(dw.isApprox(MatX<float>::Constant(3, 2, 4)));
+  CHECK(db.isApprox(VecX<float>::Constant(3, 4)));
+  CHECK(dflat[5] == Approx(4));
+}
+
+TEST_CASE("a repeated step of the new ops allocates nothing after the first", "[autodiff][tape]") {
+  ad::Tape<float> t(1 << 10);
+  MatX<float> w = MatX<float>::Constant(8, 8, 0.1f), dw = MatX<float>::Zero(8, 8);
+  const MatX<float> x = MatX<float>::Ones(8, 16);
+  const auto m = t.mark();
+  Index cap = 0;
+  for (int step = 0; step < 3; ++step) {
+    const auto h = ad::softmax(t, ad::linear(t, t.param(w, dw), t.view(x)));
+    std::vector<ad::Var> parts;
+    for (Index c = 0; c < 4; ++c) parts.push_back(ad::slice_cols(t, h, 4 * c, 4));
+    const auto seq = ad::concat_rows(t, std::span<const ad::Var>(parts));
+    const auto kl = ad::gaussian_kl(t, seq, ad::exp(t, seq), ad::scale(t, seq, 0.5f),
+                                    ad::exp(t, ad::neg(t, seq)));
+    t.backward(ad::mean(t, ad::sum_rows(t, kl)));
+    if (step == 1) cap = t.capacity_scalars();
+    if (step == 2) CHECK(t.capacity_scalars() == cap);
+    t.rewind(m);
+  }
+  CHECK(cap > 0);
+}
+
+TEST_CASE("push_n keeps every input of a many-input node", "[autodiff][tape]") {
+  ad::Tape<double> t;
+  std::vector<ad::Var> parts;
+  for (int k = 0; k < 7; ++k) parts.push_back(t.input(MatX<double>::Constant(1, 2, k)));
+  const auto y = ad::concat_rows(t, std::span<const ad::Var>(parts));
+  const auto& n = t.node(y);
+  REQUIRE(n.in_count == 7);
+  for (int k = 0; k < 7; ++k) CHECK(n.input(k) == parts[static_cast<std::size_t>(k)].id);
+  CHECK(n.in[2] == parts[2].id);
+  MatX<double> seed(7, 2);
+  for (Index i = 0; i < 14; ++i) seed.data()[i] = double(i);
+  t.backward(y, seed);
+  for (int k = 0; k < 7; ++k) CHECK(MatX<double>(t.grad(parts[k])) == seed.row(k));
+}
+
+TEST_CASE("backward checks its root", "[autodiff][tape]") {
+  ad::Tape<double> t;
+  const auto x = t.input(MatX<double>::Ones(2, 2));
+  CHECK_THROWS_AS(t.backward(x), CheckError);  // not 1x1
+  const auto c = ad::sum(t, t.constant(MatX<double>::Ones(2, 2)));
+  CHECK_THROWS_WITH(t.backward(c), Catch::Contains("depends on no parameter"));
+}

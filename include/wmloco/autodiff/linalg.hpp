@@ -1,5 +1,6 @@
 #pragma once
-/// \file Matrix products on the tape: matmul and the fused linear layer `W·X + b`.
+/// \file Matrix products on the tape: matmul, the transposed products Aᵀ·B and A·Bᵀ (without
+/// materialising a transpose), and the fused linear layer `W·X + b`.
 
 #include <wmloco/autodiff/tape.hpp>
 
@@ -14,6 +15,26 @@ void matmul_backward(Tape<S>& t, std::int32_t self) {
   const MatMap<S> g(n.grad, n.rows, n.cols);
   if (t.requires_grad(a)) t.grad(a).noalias() += g * t.value(b).transpose();
   if (t.requires_grad(b)) t.grad(b).noalias() += t.value(a).transpose() * g;
+}
+
+// y = Aᵀ·B: dA = B·gᵀ, dB = A·g
+template <Scalar S>
+void matmul_tn_backward(Tape<S>& t, std::int32_t self) {
+  auto& n = t.node(self);
+  const Var a{n.in[0]}, b{n.in[1]};
+  const MatMap<S> g(n.grad, n.rows, n.cols);
+  if (t.requires_grad(a)) t.grad(a).noalias() += t.value(b) * g.transpose();
+  if (t.requires_grad(b)) t.grad(b).noalias() += t.value(a) * g;
+}
+
+// y = A·Bᵀ: dA = g·B, dB = gᵀ·A
+template <Scalar S>
+void matmul_nt_backward(Tape<S>& t, std::int32_t self) {
+  auto& n = t.node(self);
+  const Var a{n.in[0]}, b{n.in[1]};
+  const MatMap<S> g(n.grad, n.rows, n.cols);
+  if (t.requires_grad(a)) t.grad(a).noalias() += g * t.value(b);
+  if (t.requires_grad(b)) t.grad(b).noalias() += g.transpose() * t.value(a);
 }
 
 template <Scalar S>
@@ -34,6 +55,24 @@ Var matmul(Tape<S>& t, Var a, Var b) {
   WMLOCO_CHECK_SIZE(t.rows(b), t.cols(a), "matmul: rows of B vs cols of A");
   const Var y = t.push(&detail::matmul_backward<S>, t.rows(a), t.cols(b), {a, b});
   t.value(y).noalias() = t.value(a) * t.value(b);
+  return y;
+}
+
+/// Y = Aᵀ·B.  \param a [k × m] \param b [k × n] \return [m × n]
+template <Scalar S>
+Var matmul_tn(Tape<S>& t, Var a, Var b) {
+  WMLOCO_CHECK_SIZE(t.rows(b), t.rows(a), "matmul_tn: rows of B vs rows of A");
+  const Var y = t.push(&detail::matmul_tn_backward<S>, t.cols(a), t.cols(b), {a, b});
+  t.value(y).noalias() = t.value(a).transpose() * t.value(b);
+  return y;
+}
+
+/// Y = A·Bᵀ.  \param a [m × k] \param b [n × k] \return [m × n]
+template <Scalar S>
+Var matmul_nt(Tape<S>& t, Var a, Var b) {
+  WMLOCO_CHECK_SIZE(t.cols(b), t.cols(a), "matmul_nt: cols of B vs cols of A");
+  const Var y = t.push(&detail::matmul_nt_backward<S>, t.rows(a), t.rows(b), {a, b});
+  t.value(y).noalias() = t.value(a) * t.value(b).transpose();
   return y;
 }
 

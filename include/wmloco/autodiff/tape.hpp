@@ -70,6 +70,8 @@ struct Node {
 template <Scalar S>
 class Tape {
  public:
+  using value_type = S;  ///< the scalar type, for generic code given a tape
+
   /// Where the tape stood; `rewind` returns to it, dropping every node made after.
   struct Mark {
     std::size_t nodes = 0;
