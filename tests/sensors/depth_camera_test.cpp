@@ -70,7 +70,8 @@ TEST_CASE("a wall at a known distance reads the same z-depth in every pixel", "[
   CHECK(cam.direction(0, 0).norm() > 1.3);
   // normalised: d / far
   const DepthCamera<double> norm_cam(bare_config());
-  const auto n = render_one(norm_cam, wall_at(1.7), Pose{{0, 0, 1}, Quat<double>::Identity()}, false);
+  const Pose raised{{0, 0, 1}, Quat<double>::Identity()};
+  const auto n = render_one(norm_cam, wall_at(1.7), raised, false);
   for (Index i = 0; i < n.size(); ++i) CHECK(n(i) == Approx(1.7 / 2.5).epsilon(1e-12));
 }
 
@@ -184,7 +185,8 @@ TEST_CASE("renders and their noise do not depend on the thread count", "[sensors
   const DepthCamera<float> cam(cfg);
   const test::BoxWorld<float> ground{{core::Aabb<float>{{-20, -20, -1}, {20, 20, 0}}}};
   std::vector<core::Pose<float>> poses;
-  for (int e = 0; e < 13; ++e) poses.push_back({{0.1f * float(e), 0, 0.3f}, Quat<float>::Identity()});
+  for (int e = 0; e < 13; ++e)
+    poses.push_back({{0.1f * float(e), 0, 0.3f}, Quat<float>::Identity()});
   auto run = [&](int threads, std::uint64_t seed) {
     core::ThreadPool pool(threads);
     core::Rng rng(seed);

@@ -1,0 +1,102 @@
+#include <vector>
+
+#include <catch2/catch.hpp>
+
+#include "box_world.hpp"
+#include <wmloco/sensors/depth_camera.hpp>
+#include <wmloco/sensors/foot_points.hpp>
+#include <wmloco/sensors/foot_zones.hpp>
+#include <wmloco/terrain/world.hpp>
+
+using namespace wmloco;
+using Pose = core::Pose<double>;
+
+namespace {
+
+terrain::Tile<double> tile_of(terrain::TerrainClass cls, terrain::Tier tier) {
+  return terrain::make_tier_tile(terrain::WorldConfig<double>{}, cls, tier, terrain::Split::eval,
+                                 5);
+}
+
+Pose upright(double x, double y, double z) { return {{x, y, z}, Quat<double>::Identity()}; }
+
+}  // namespace
+
+TEST_CASE("depth over generated terrain equals a brute-force cast over the same boxes",
+          "[sensors][terrain]") {
+  for (auto cls :
+       {terrain::TerrainClass::stairs, terrain::TerrainClass::stones, terrain::TerrainClass::gap}) {
+    const auto tile = tile_of(cls, terrain::Tier::hard);
+    const auto world = terrain::make_single_tile_world(tile);
+    const test::BoxWorld<double> brute{tile.boxes};
+    const sensors::DepthCamera<double> cam;
+    std::vector<Pose> torsos;
+    // walk the robot from the spawn across the obstacle
+    const double y = tile.origin.y() + tile.size.y() / 2;
+    for (double x = tile.spawn.x(); x < tile.obstacle.hi.x(); x += 0.3)
+      torsos.push_back(upright(x, y, 0.8 + std::max(0.0, world.height_at(x, y))));
+    core::ThreadPool pool(2);
+    const Index n = Index(torsos.size());
+    MatX<double> fast(cam.crop_pixels(), n), ref(cam.crop_pixels(), n);
+    sensors::render(cam, world, std::span<const Pose>(torsos), fast, pool);
+    sensors::render(cam, brute, std::span<const Pose>(torsos), ref, pool);
+    CHECK((fast - ref).cwiseAbs().maxCoeff() < 1e-9);
+    // the obstacle shows up: some envs see a pit (no return) or a step (a nearer surface)
+    CHECK(fast.maxCoeff() - fast.minCoeff() > 0.1);
+  }
+}
+
+TEST_CASE("feet on generated stairs and stones land in the right zones", "[sensors][terrain]") {
+  const sensors::FootPoints<double> grid;
+  core::ThreadPool pool(1);
+  sensors::ZoneWorkspace ws(grid.points_per_foot(), 1);
+  auto counts_for = [&](const terrain::Zones<double>& zones, const std::vector<Pose>& feet) {
+    const sensors::ZoneIndex<double> index({}, zones);
+    MatX<double> pts(3, 100 * Index(feet.size()));
+    sensors::foot_points_world(grid, std::span<const Pose>(feet), pts, pool);
+    std::vector<sensors::FootZoneCounts> out(feet.size());
+    sensors::count_zones(index, pts, 100, std::span<sensors::FootZoneCounts>(out), ws, pool);
+    return out;
+  };
+
+  const auto stairs = tile_of(terrain::TerrainClass::stairs, terrain::Tier::medium);
+  const auto& z = stairs.zones;
+  REQUIRE(z.treads.size() >= 3);
+  REQUIRE(z.boundary.size() == 2);
+  std::vector<Pose> feet;
+  // flat on the middle of each tread (sole centre 0.035 ahead of the ankle)
+  for (const auto& t : z.treads) {
+    const auto c = t.rect.center();
+    feet.push_back(upright(c.x() - 0.035, c.y(), t.top_z + 0.035));
+  }
+  // flat in the middle of the first boundary strip
+  const auto b = z.boundary[0].rect.center();
+  feet.push_back(upright(b.x() - 0.035, b.y(), z.boundary[0].ground_z + 0.035));
+  const auto out = counts_for(z, feet);
+  for (std::size_t k = 0; k < z.treads.size(); ++k) {
+    CHECK(out[k].best_tread == int(k));
+    CHECK(out[k].best_tread_points == 100);
+    CHECK(out[k].boundary == 0);
+  }
+  CHECK(out.back().boundary == 100);
+  CHECK(out.back().tread == 0);
+
+  // a toe pushed into the first riser face: the cuboid sits behind the face, below the top
+  // clearance, so a foot standing on the ground with its toes 3 cm into the step counts
+  const auto& riser = z.risers.front();
+  const auto toe = upright(riser.lo.x() + 0.03 - 0.125, riser.center().y(), 0.035);
+  const auto r = counts_for(z, {toe});
+  CHECK(r[0].riser == 2 * 5 * 2);  // the two toe columns, 0.3 and 2.1 cm past the face
+
+  const auto stones = tile_of(terrain::TerrainClass::stones, terrain::Tier::easy);
+  std::vector<Pose> on_stones;
+  for (const auto& s : stones.zones.stones) {
+    const auto c = s.rect.center();
+    on_stones.push_back(upright(c.x() - 0.035, c.y(), s.top_z + 0.035));
+  }
+  const auto so = counts_for(stones.zones, on_stones);
+  for (std::size_t k = 0; k < so.size(); ++k) {
+    CHECK(so[k].best_stone == int(k));
+    CHECK(so[k].best_stone_points == 100);  // easy stones (33 cm) are larger than the 18 × 7 sole
+  }
+}
