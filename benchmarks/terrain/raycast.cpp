@@ -29,15 +29,18 @@ struct Rays {
   std::size_t size() const { return rays.size(); }
 };
 
-// `poses` camera poses over `region`, 1.2 m above the ground, pitched 48° down, yaw ±0.4 rad
-Rays camera_rays(const core::Rect<S>& region, int poses, core::Rng& rng) {
+// `poses` camera poses over `region`, 1.1–1.3 m above the surface, pitched 48° down, yaw ±0.4 rad
+Rays camera_rays(const terrain::World<S>& world, const core::Rect<S>& region, int poses,
+                 core::Rng& rng) {
   const S fx = S(width / 2) / std::tan(S(89.5 * std::numbers::pi / 360));
   const S fy = S(height / 2) / std::tan(S(58.3 * std::numbers::pi / 360));
   Rays out;
   out.rays.reserve(std::size_t(poses) * width * height);
   for (int p = 0; p < poses; ++p) {
-    const Vec3<S> pos(rng.uniform(region.lo.x(), region.hi.x()),
-                      rng.uniform(region.lo.y(), region.hi.y()), rng.uniform(1.1f, 1.3f));
+    const S x = rng.uniform(region.lo.x(), region.hi.x());
+    const S y = rng.uniform(region.lo.y(), region.hi.y());
+    // the head of a G1 standing on the surface below (over a pit: at platform level)
+    const Vec3<S> pos(x, y, std::max(world.height_at(x, y), S(0)) + rng.uniform(1.1f, 1.3f));
     const Quat<S> q = core::quat_from_rpy(S(0), S(48 * std::numbers::pi / 180),
                                           rng.uniform(-0.4f, 0.4f));
     for (int v = 0; v < height; ++v) {
@@ -187,24 +190,26 @@ void run_case(const std::string& name, const terrain::World<S>& world, const Ray
 
 }  // namespace
 
+// usage: wmloco_bench_terrain_raycast [--quick [cell_size_m]]
 int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::string(argv[1]) == "--quick";
   const int poses = quick ? 50 : 400;
   terrain::WorldConfig<S> cfg;
+  if (argc > 2) cfg.cell_size = std::stof(argv[2]);
   core::Rng rng(2026);
   for (const auto cls : {terrain::TerrainClass::stairs, terrain::TerrainClass::stones}) {
     const auto world = terrain::make_single_tile_world(
-        terrain::make_tier_tile(cfg, cls, terrain::Tier::hard, terrain::Split::eval, 1));
+        terrain::make_tier_tile(cfg, cls, terrain::Tier::hard, terrain::Split::eval, 1), cfg.cell_size);
     const auto& t = world.tile(0, 0);
     // poses from the spawn side to the goal, over the middle of the tile
     const core::Rect<S> region{Vec2<S>(t.origin.x() + 0.5f, t.origin.y() + 3),
                                Vec2<S>(t.goal.x, t.origin.y() + 5)};
     run_case(std::string(terrain::class_name(cls)) + "_hard_tile", world,
-             camera_rays(region, poses, rng));
+             camera_rays(world, region, poses, rng));
   }
   // the whole 10 × 4 training grid: where the index pays against brute force
   const auto grid = terrain::make_grid_world(cfg, terrain::Split::train, 1);
   const core::Rect<S> all{Vec2<S>(0.5f, 0.5f), Vec2<S>(79.5f, 31.5f)};
-  run_case("grid_10x4", grid, camera_rays(all, poses, rng));
+  run_case("grid_10x4", grid, camera_rays(grid, all, poses, rng));
   return 0;
 }

@@ -157,7 +157,7 @@ TEST_CASE("malformed JSON terrain is rejected naming the field", "[terrain][expo
              Catch::Contains("terrain.tiles[0].zones.stones[0].lane must be -1, 0 or 1, got 5"));
   CHECK_THAT(load_error(patched(good, "\"seed\":\"", "\"seed\":\"-")),
              Catch::Contains("terrain.tiles[0].seed must be a decimal 64-bit unsigned"));
-  CHECK_THAT(load_error(patched(good, "\"cell_size\":0.25", "\"cell_size\":0")),
+  CHECK_THAT(load_error(patched(good, "\"cell_size\":1,", "\"cell_size\":0,")),
              Catch::Contains("cell_size must be > 0, got 0"));
   // an inverted box in front of the others
   CHECK_THAT(load_error(patched(good, "\"boxes\":[[", "\"boxes\":[[9,0,0,1,1,1],[")),

@@ -92,6 +92,14 @@ class BoxIndex {
     S hi[3];
   };
 
+  /// Eight boxes side by side (structure of arrays) for the ray cast's 8-wide slab test: v[a]
+  /// holds lo along axis a, v[3 + a] hi. Unused lanes hold an empty box (lo = +∞, hi = −∞).
+  static constexpr int lanes = 8;  // the min tree below assumes 8
+  typedef S Lanes __attribute__((vector_size(lanes * sizeof(S))));
+  struct alignas(lanes * sizeof(S)) Group {
+    Lanes v[6];
+  };
+
   BoxIndex() = default;
 
   /// \param boxes     the solids (copied; the index does not refer back to them)
@@ -139,6 +147,30 @@ class BoxIndex {
       packed_[k] = {{b.lo.x(), b.lo.y(), b.lo.z()}, {b.hi.x(), b.hi.y(), b.hi.z()}};
       ids_[k] = static_cast<int>(i);
     });
+    // the 8-wide groups: cell c owns groups [gstart_[c], gstart_[c + 1])
+    gstart_.assign(ncell + 1, 0);
+    for (std::size_t c = 0; c < ncell; ++c)
+      gstart_[c + 1] = gstart_[c] + (start_[c + 1] - start_[c] + lanes - 1) / lanes;
+    groups_.assign(static_cast<std::size_t>(gstart_.back()), Group{});
+    for (auto& g : groups_) {
+      for (int a = 0; a < 3; ++a) {
+        for (int l = 0; l < lanes; ++l) {
+          g.v[a][l] = std::numeric_limits<S>::infinity();
+          g.v[3 + a][l] = -std::numeric_limits<S>::infinity();
+        }
+      }
+    }
+    for (std::size_t c = 0; c < ncell; ++c) {
+      for (int k = start_[c]; k < start_[c + 1]; ++k) {
+        const int j = k - start_[c];
+        Group& g = groups_[static_cast<std::size_t>(gstart_[c] + j / lanes)];
+        const Packed& b = packed_[static_cast<std::size_t>(k)];
+        for (int a = 0; a < 3; ++a) {
+          g.v[a][j % lanes] = b.lo[a];
+          g.v[3 + a][j % lanes] = b.hi[a];
+        }
+      }
+    }
     zlo_.assign(ncell, std::numeric_limits<S>::infinity());
     zhi_.assign(ncell, -std::numeric_limits<S>::infinity());
     for (std::size_t c = 0; c < ncell; ++c) {
@@ -164,6 +196,9 @@ class BoxIndex {
     const S o[3] = {ray.origin.x(), ray.origin.y(), ray.origin.z()};
     const S d[3] = {ray.direction.x(), ray.direction.y(), ray.direction.z()};
     const S inv[3] = {S(1) / d[0], S(1) / d[1], S(1) / d[2]};
+    // the slab planes a ray meets first and last along each axis (as indices into Group::v)
+    const int near[3] = {inv[0] < 0 ? 3 : 0, inv[1] < 0 ? 4 : 1, inv[2] < 0 ? 5 : 2};
+    const int far[3] = {near[0] < 3 ? 3 : 0, near[1] < 3 ? 4 : 1, near[2] < 3 ? 5 : 2};
     // clip to the world's bounds
     S t_enter = 0;
     if (!detail::slab_hit(bounds_.lo.data(), bounds_.hi.data(), o, inv, S(0), t_max, t_enter))
@@ -172,8 +207,8 @@ class BoxIndex {
     for (int a = 0; a < 3; ++a) {
       const S t0 = (bounds_.lo[a] - o[a]) * inv[a];
       const S t1 = (bounds_.hi[a] - o[a]) * inv[a];
-      const S far = t0 > t1 ? t0 : t1;
-      t_exit = far < t_exit ? far : t_exit;
+      const S t_far = t0 > t1 ? t0 : t1;
+      t_exit = t_far < t_exit ? t_far : t_exit;
     }
     // the cell holding the entry point, then a 2-D DDA
     const S ex = o[0] + t_enter * d[0], ey = o[1] + t_enter * d[1];
@@ -195,11 +230,29 @@ class BoxIndex {
       const S za = o[2] + t_cell * d[2], zb = o[2] + t_out * d[2];
       const S zmin = za < zb ? za : zb, zmax = za < zb ? zb : za;
       if (zmax >= zlo_[c] && zmin <= zhi_[c]) {
-        S t_hi = best < t_max ? best : t_max;
-        for (int k = start_[c], e = start_[c + 1]; k < e; ++k) {
-          const Packed& b = packed_[static_cast<std::size_t>(k)];
-          S t = 0;
-          if (detail::slab_hit(b.lo, b.hi, o, inv, S(0), t_hi, t)) best = t_hi = t;
+        for (int k = gstart_[c], e = gstart_[c + 1]; k < e; ++k) {
+          const Group& g = groups_[static_cast<std::size_t>(k)];
+          // near and far planes picked once per ray by the direction's signs: no swaps
+          const Lanes tnx = (g.v[near[0]] - o[0]) * inv[0];
+          const Lanes tny = (g.v[near[1]] - o[1]) * inv[1];
+          const Lanes tnz = (g.v[near[2]] - o[2]) * inv[2];
+          const Lanes tfx = (g.v[far[0]] - o[0]) * inv[0];
+          const Lanes tfy = (g.v[far[1]] - o[1]) * inv[1];
+          const Lanes tfz = (g.v[far[2]] - o[2]) * inv[2];
+          // NaN (0·∞ on a slab plane) loses every comparison, so it keeps the running bound
+          const Lanes zero = Lanes{} + S(0);
+          const Lanes t_hi = zero + (best < t_max ? best : t_max);
+          Lanes tn = tnx > zero ? tnx : zero;
+          tn = tny > tn ? tny : tn;
+          tn = tnz > tn ? tnz : tn;
+          Lanes tf = tfx < t_hi ? tfx : t_hi;
+          tf = tfy < tf ? tfy : tf;
+          tf = tfz < tf ? tfz : tf;
+          const Lanes cand = tn <= tf ? tn : zero + inf;
+          // a min tree over the lanes (the compiler turns it into shuffles)
+          const S m01 = std::min(cand[0], cand[1]), m23 = std::min(cand[2], cand[3]);
+          const S m45 = std::min(cand[4], cand[5]), m67 = std::min(cand[6], cand[7]);
+          best = std::min(best, std::min(std::min(m01, m23), std::min(m45, m67)));
         }
       }
       if (best <= t_out || t_out >= t_exit) break;
@@ -320,6 +373,8 @@ class BoxIndex {
   std::vector<int> start_{0};
   std::vector<Packed> packed_;
   std::vector<int> ids_;
+  std::vector<int> gstart_{0};
+  std::vector<Group> groups_;
   std::vector<S> zlo_;
   std::vector<S> zhi_;
 };

@@ -24,7 +24,7 @@ struct WorldConfig {
   LevelConfig<S> levels{};   ///< difficulty laws; `levels.num_rows` rows
   std::vector<TerrainClass> columns = {TerrainClass::flat, TerrainClass::stairs,
                                        TerrainClass::gap, TerrainClass::stones};  ///< per column
-  S cell_size = S(0.25);     ///< spatial-index cell edge (m)
+  S cell_size = S(1.0);      ///< spatial-index cell edge (m); 1 m measured fastest for depth rays
 };
 
 /// Tiles, their boxes and the index over them.
@@ -151,7 +151,7 @@ Tile<S> make_tier_tile(const WorldConfig<S>& cfg, TerrainClass cls, Tier tier, S
 
 /// A world holding one tile.
 template <Scalar S>
-World<S> make_single_tile_world(Tile<S> tile, S cell_size = S(0.25)) {
+World<S> make_single_tile_world(Tile<S> tile, S cell_size = S(1.0)) {
   std::vector<Tile<S>> tiles;
   tiles.push_back(std::move(tile));
   return World<S>(std::move(tiles), 1, 1, cell_size);
