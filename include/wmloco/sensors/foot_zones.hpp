@@ -126,11 +126,15 @@ class ZoneIndex {
     const Index p = points.cols();
     WMLOCO_CHECK_SIZE(static_cast<Index>(mask.size()), p, "zone mask");
     if (entries_.empty() || p == 0) return;
-    const Vec3<S> lo = points.rowwise().minCoeff(), hi = points.rowwise().maxCoeff();
+    Vec3<S> lo = points.col(0), hi = points.col(0);
+    for (Index i = 1; i < p; ++i) {
+      lo = lo.cwiseMin(points.col(i));
+      hi = hi.cwiseMax(points.col(i));
+    }
     const core::Aabb<S> foot{lo, hi};
     const Index cx0 = cell_x(lo.x()), cx1 = cell_x(hi.x());
     const Index cy0 = cell_y(lo.y()), cy1 = cell_y(hi.y());
-    std::fill(mask.begin(), mask.end(), std::uint8_t(0));
+    bool touched = false;  // most feet touch no zone: skip the mask for them
     for (Index cy = cy0; cy <= cy1; ++cy)
       for (Index cx = cx0; cx <= cx1; ++cx) {
         const Index cell = cy * nx_ + cx;
@@ -141,10 +145,12 @@ class ZoneIndex {
           // lower corner of its overlap with the foot box
           const S rx = std::max(e.box.lo.x(), lo.x()), ry = std::max(e.box.lo.y(), lo.y());
           if (cell_x(rx) != cx || cell_y(ry) != cy) continue;
+          if (!touched) std::fill(mask.begin(), mask.end(), std::uint8_t(0));
+          touched = true;
           count_entry(e, points, out, mask);
         }
       }
-    finish(out, mask);
+    if (touched) finish(out, mask);
   }
 
   /// Reference: the same counts by testing the foot against every zone, without the grid.
@@ -212,12 +218,17 @@ class ZoneIndex {
   static void count_entry(const Entry& e, const ConstMatRef<S>& points, FootZoneCounts& out,
                           std::span<std::uint8_t> mask) {
     const std::uint8_t bit = std::uint8_t(1u << static_cast<unsigned>(e.kind));
+    const S x0 = e.box.lo.x(), y0 = e.box.lo.y(), z0 = e.box.lo.z();
+    const S x1 = e.box.hi.x(), y1 = e.box.hi.y(), z1 = e.box.hi.z();
     int inside = 0;
-    for (Index i = 0; i < points.cols(); ++i)
-      if (e.box.contains(points.col(i))) {
-        ++inside;
-        mask[static_cast<std::size_t>(i)] |= bit;
-      }
+    for (Index i = 0; i < points.cols(); ++i) {
+      const S* q = points.col(i).data();
+      // branch-free closed-box test: the loop vectorises
+      const bool in = (q[0] >= x0) & (q[0] <= x1) & (q[1] >= y0) & (q[1] <= y1) & (q[2] >= z0) &
+                      (q[2] <= z1);
+      inside += in;
+      mask[static_cast<std::size_t>(i)] |= std::uint8_t(in ? bit : 0);
+    }
     // ties go to the lower id, so the result does not depend on the visiting order
     auto better = [&](int best, int best_points) {
       return inside > best_points || (inside == best_points && inside > 0 && e.id < best);
