@@ -3,3 +3,4 @@
 /// include the module headers they use.
 #include <wmloco/core.hpp>
 #include <wmloco/nn.hpp>
+#include <wmloco/terrain.hpp>
