@@ -4,3 +4,4 @@
 #include <wmloco/core.hpp>
 #include <wmloco/nn.hpp>
 #include <wmloco/terrain.hpp>
+#include <wmloco/sensors.hpp>

@@ -245,3 +245,43 @@ TEST_CASE("bad camera configurations are refused naming the field", "[sensors][d
   CHECK_THROWS_AS(sensors::render(cam, wall_at(1), std::span<const Pose>(poses), wrong, pool),
                   Error);
 }
+
+TEST_CASE("the latency model delays images by whole steps and refills on reset",
+          "[sensors][depth]") {
+  sensors::DepthSensorConfig<double> cfg;
+  cfg.camera = bare_config();
+  cfg.camera.normalise = false;
+  cfg.latency_steps = 2;
+  sensors::DepthSensor<double> sensor(cfg, 2);
+  CHECK(sensor.latency_steps() == 2);
+  core::ThreadPool pool(1);
+  core::Rng rng(1);
+  MatX<double> out(sensor.camera().crop_pixels(), 2);
+  // the robots walk towards the wall one step of 0.1 m at a time: the reading lags 2 steps
+  auto poses_at = [](int t) {
+    return std::vector<Pose>{Pose{{0.1 * t, 0, 0}, Quat<double>::Identity()},
+                             Pose{{0.1 * t, 5, 0}, Quat<double>::Identity()}};
+  };
+  const auto wall = wall_at(2.0);
+  std::vector<double> seen;
+  for (int t = 0; t < 5; ++t) {
+    const auto poses = poses_at(t);
+    sensor.step(wall, std::span<const Pose>(poses), {}, out, pool, rng);
+    seen.push_back(out(0, 0));
+  }
+  CHECK(seen[0] == Approx(2.0));  // the first image fills the delay line
+  CHECK(seen[1] == Approx(2.0));
+  CHECK(seen[2] == Approx(2.0));
+  CHECK(seen[3] == Approx(1.9));
+  CHECK(seen[4] == Approx(1.8));
+  // env 1 resets at t = 5: it reads its own fresh image at once; env 0 keeps lagging
+  const auto poses = poses_at(5);
+  const std::vector<std::uint8_t> reset{0, 1};
+  sensor.step(wall, std::span<const Pose>(poses), reset, out, pool, rng);
+  CHECK(out(0, 0) == Approx(1.7));
+  CHECK(out(0, 1) == Approx(1.5));
+  sensors::DepthSensorConfig<double> bad;
+  bad.latency_steps = -1;
+  CHECK_THROWS_WITH(sensors::DepthSensor<double>(bad, 1),
+                    Catch::Matchers::Contains("latency_steps must be >= 0, got -1"));
+}

@@ -38,6 +38,7 @@
 #include <wmloco/core/geometry.hpp>
 #include <wmloco/core/rng.hpp>
 #include <wmloco/core/thread_pool.hpp>
+#include <wmloco/sensors/history.hpp>
 #include <wmloco/terrain/concepts.hpp>
 
 namespace wmloco::sensors {
@@ -235,5 +236,54 @@ void crop(const DepthCamera<S>& camera, const std::type_identity_t<ConstMatRef<S
         out(Index(v) * c.crop_width + u, e) =
             full(Index(v + c.crop_v0) * c.width + u + c.crop_u0, e);
 }
+
+/// The camera with its optional latency model: what the policy reads at step t is the image
+/// rendered at step t − latency_steps (a fixed delay, off by default).
+template <Scalar S>
+struct DepthSensorConfig {
+  DepthCameraConfig<S> camera{};  ///< intrinsics, crop, range, mount, noise
+  int latency_steps = 0;          ///< delay (control steps) between render and observation
+};
+
+/// A batch of depth cameras with their delay lines. After an env's reset the delay line is
+/// filled with its first image, so a fresh episode never sees the previous one's images.
+template <Scalar S>
+class DepthSensor {
+ public:
+  DepthSensor(const DepthSensorConfig<S>& config, Index envs)
+      : camera_(config.camera),
+        delay_(camera_.crop_pixels(), validated_frames(config.latency_steps), envs),
+        fresh_(camera_.crop_pixels(), envs) {}
+
+  const DepthCamera<S>& camera() const { return camera_; }
+  int latency_steps() const { return delay_.frames() - 1; }
+
+  /// Renders this step's images (`torso`: N poses), pushes them through the delay line
+  /// (`reset`: empty or N flags, as FrameHistory::push) and writes the delayed images to
+  /// `out` (crop_pixels × N). `rng` drives the noise model when it is on.
+  template <class World>
+  requires terrain::RayCastable<World, S>
+  void step(const World& world, std::span<const core::Pose<S>> torso,
+            std::span<const std::uint8_t> reset, std::type_identity_t<MatRef<S>> out,
+            core::ThreadPool& pool, core::Rng& rng) {
+    detail::render_batch(camera_, world, torso, false, fresh_, pool, &rng);
+    delay_.push(fresh_, reset);
+    WMLOCO_REQUIRE(out.rows() == fresh_.rows() && out.cols() == fresh_.cols(),
+                   "DepthSensor::step: out must be ", fresh_.rows(), " × ", fresh_.cols(), ", got ",
+                   out.rows(), " × ", out.cols());
+    out = delay_.oldest();
+  }
+
+ private:
+  static int validated_frames(int latency_steps) {
+    WMLOCO_REQUIRE(latency_steps >= 0, "DepthSensorConfig.latency_steps must be >= 0, got ",
+                   latency_steps);
+    return latency_steps + 1;
+  }
+
+  DepthCamera<S> camera_;
+  FrameHistory<S> delay_;
+  MatX<S> fresh_;
+};
 
 }  // namespace wmloco::sensors
