@@ -239,7 +239,9 @@ class Tape {
   void backward(Var root) {
     WMLOCO_CHECK(rows(root) == 1 && cols(root) == 1, "backward() needs a 1x1 root, got ",
                  rows(root), "x", cols(root));
-    backward(root, MatX<S>::Ones(1, 1));
+    WMLOCO_CHECK(requires_grad(root), "backward from a node that depends on no parameter");
+    node(root).grad[0] += S(1);  // the seed, without a heap-allocated 1x1 matrix
+    sweep(root);
   }
   /// Back-propagates from any node with a given seed (a vector–Jacobian product).
   void backward(Var root, ConstMatRef<S> seed) {
@@ -247,10 +249,7 @@ class Tape {
     WMLOCO_CHECK_SIZE(seed.rows(), rows(root), "backward seed rows");
     WMLOCO_CHECK_SIZE(seed.cols(), cols(root), "backward seed cols");
     grad(root) += seed;
-    for (std::int32_t i = root.id; i >= 0; --i) {
-      const auto& n = nodes_[static_cast<std::size_t>(i)];
-      if (n.backward != nullptr && n.grad != nullptr) n.backward(*this, i);
-    }
+    sweep(root);
   }
   /// Zeroes the gradients of every op node and input leaf (not of parameters, which the caller
   /// owns), so a second backward on the same graph starts clean.
@@ -269,6 +268,14 @@ class Tape {
   };
 
   static std::size_t idx(Var v) { return static_cast<std::size_t>(v.id); }
+
+  // reverse order is a topological order: every op node comes after its inputs
+  void sweep(Var root) {
+    for (std::int32_t i = root.id; i >= 0; --i) {
+      const auto& n = nodes_[static_cast<std::size_t>(i)];
+      if (n.backward != nullptr && n.grad != nullptr) n.backward(*this, i);
+    }
+  }
 
   Var leaf(ConstMatRef<S> value, bool needs_grad) {
     const Var v = make(nullptr, value.rows(), value.cols(), {}, true, needs_grad);
