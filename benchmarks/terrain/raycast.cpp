@@ -29,7 +29,7 @@ struct Rays {
   std::size_t size() const { return rays.size(); }
 };
 
-// `poses` camera poses over `region`, 1.1–1.3 m above the surface, pitched 48° down, yaw ±0.4 rad
+// `poses` camera poses over `region`, 1.1–1.3 m above the surface, 48° pitch down, yaw ±0.4
 Rays camera_rays(const terrain::World<S>& world, const core::Rect<S>& region, int poses,
                  core::Rng& rng) {
   const S fx = S(width / 2) / std::tan(S(89.5 * std::numbers::pi / 360));
@@ -199,7 +199,8 @@ int main(int argc, char** argv) {
   core::Rng rng(2026);
   for (const auto cls : {terrain::TerrainClass::stairs, terrain::TerrainClass::stones}) {
     const auto world = terrain::make_single_tile_world(
-        terrain::make_tier_tile(cfg, cls, terrain::Tier::hard, terrain::Split::eval, 1), cfg.cell_size);
+        terrain::make_tier_tile(cfg, cls, terrain::Tier::hard, terrain::Split::eval, 1),
+        cfg.cell_size);
     const auto& t = world.tile(0, 0);
     // poses from the spawn side to the goal, over the middle of the tile
     const core::Rect<S> region{Vec2<S>(t.origin.x() + 0.5f, t.origin.y() + 3),

@@ -161,7 +161,7 @@ TEST_CASE("malformed JSON terrain is rejected naming the field", "[terrain][expo
              Catch::Contains("cell_size must be > 0, got 0"));
   // an inverted box in front of the others
   CHECK_THAT(load_error(patched(good, "\"boxes\":[[", "\"boxes\":[[9,0,0,1,1,1],[")),
-             Catch::Contains("terrain.tiles[0].boxes[0] is inverted (lo > hi): [9, 0, 0, 1, 1, 1]"));
+             Catch::Contains("tiles[0].boxes[0] is inverted (lo > hi): [9, 0, 0, 1, 1, 1]"));
   CHECK_THAT(load_error(good.substr(0, good.size() / 2)), Catch::Contains("JSON parse error"));
   CHECK_THROWS_WITH(load_world_json<S>("/nonexistent/terrain.json"),
                     Catch::Contains("cannot open \"/nonexistent/terrain.json\""));

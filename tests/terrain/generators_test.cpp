@@ -269,7 +269,8 @@ TEST_CASE("bad terrain input names the field and the value", "[terrain][errors]"
   CHECK_THROWS_WITH(sample_in(r, rng), Catch::Contains("TierRanges.riser is inverted"));
   r = row_ranges(cfg.levels, 4);
   r.stone_gap = {-0.1, 0.1};
-  CHECK_THROWS_WITH(sample_in(r, rng), Catch::Contains("TierRanges.stone_gap must not be negative"));
+  CHECK_THROWS_WITH(sample_in(r, rng),
+                    Catch::Contains("TierRanges.stone_gap must not be negative"));
   r = row_ranges(cfg.levels, 4);
   const TileParams<S> p = sample_in(r, rng);
   CHECK(r.riser.contains(p.riser));
@@ -286,6 +287,7 @@ TEST_CASE("bad terrain input names the field and the value", "[terrain][errors]"
                     Catch::Contains("does not fit the tile of 3 m"));
   TileParams<S> bad = real_course_params<S>();
   bad.riser = -0.1;
-  CHECK_THROWS_WITH(make_tile(TileConfig<S>{}, TerrainClass::stairs, bad, Vec2<S>(Vec2<S>::Zero()), rng),
+  const Vec2<S> origin = Vec2<S>::Zero();
+  CHECK_THROWS_WITH(make_tile(TileConfig<S>{}, TerrainClass::stairs, bad, origin, rng),
                     Catch::Contains("stairs riser must be > 0, got -0.1"));
 }

@@ -38,7 +38,8 @@ std::vector<core::Aabb<S>> random_boxes(int n, core::Rng& rng) {
 TEST_CASE("ray cast matches analytic answers on a stair", "[terrain][index]") {
   using S = double;
   // ground [0, 4] × [0, 2] top 0, a step [2, 3] top 0.5
-  const std::vector<core::Aabb<S>> boxes = {box<S>(0, 0, -0.2, 4, 2, 0), box<S>(2, 0, -0.2, 3, 2, 0.5)};
+  const std::vector<core::Aabb<S>> boxes = {box<S>(0, 0, -0.2, 4, 2, 0),
+                                            box<S>(2, 0, -0.2, 3, 2, 0.5)};
   const BoxIndex<S> idx(boxes, 0.3);
   const S inf = std::numeric_limits<S>::infinity();
   // straight down onto the ground and onto the step

@@ -57,7 +57,8 @@ template <Scalar S>
 S brute_height_at(const std::vector<core::Aabb<S>>& boxes, S x, S y) {
   S h = -std::numeric_limits<S>::infinity();
   for (const auto& b : boxes) {
-    if (x >= b.lo.x() && x <= b.hi.x() && y >= b.lo.y() && y <= b.hi.y()) h = std::max(h, b.hi.z());
+    if (x >= b.lo.x() && x <= b.hi.x() && y >= b.lo.y() && y <= b.hi.y())
+      h = std::max(h, b.hi.z());
   }
   return h;
 }

@@ -40,8 +40,9 @@ inline TerrainClass class_from_name(std::string_view name) {
   for (const TerrainClass c : all_classes) {
     if (name == class_name(c)) return c;
   }
-  core::detail::fail<Error>(WMLOCO_WHERE, "terrain class must be flat, stairs, gap or stones, got \"",
-                            name, "\"");
+  core::detail::fail<Error>(WMLOCO_WHERE,
+                            "terrain class must be flat, stairs, gap or stones, got \"", name,
+                            "\"");
 }
 
 /// The paper's evaluation tiers and the real course.

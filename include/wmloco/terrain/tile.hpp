@@ -8,13 +8,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <limits>
 #include <vector>
 
 #include <wmloco/core/check.hpp>
 #include <wmloco/core/geometry.hpp>
 #include <wmloco/core/rng.hpp>
 #include <wmloco/terrain/flat_patch.hpp>
+#include <wmloco/terrain/index.hpp>
 #include <wmloco/terrain/levels.hpp>
 #include <wmloco/terrain/zones.hpp>
 
@@ -94,13 +94,7 @@ struct Tile {
 
   /// Height (m) of the highest box top over (x, y), or −∞ where there is no solid. Brute force
   /// over this tile's boxes; the world's spatial index is the fast path.
-  S height_at(S x, S y) const {
-    S h = -std::numeric_limits<S>::infinity();
-    for (const auto& b : boxes) {
-      if (x >= b.lo.x() && x <= b.hi.x() && y >= b.lo.y() && y <= b.hi.y()) h = std::max(h, b.hi.z());
-    }
-    return h;
-  }
+  S height_at(S x, S y) const { return brute_height_at(boxes, x, y); }
 };
 
 namespace detail {

@@ -129,7 +129,8 @@ Tile<S> make_row_tile(const WorldConfig<S>& cfg, TerrainClass cls, int row, Spli
   const std::uint64_t inst = instance_seed(split, seed, row, static_cast<int>(cls));
   core::Rng rng(inst);
   const TileParams<S> p = sample_params(cfg.levels, row, rng);
-  Tile<S> t = make_tile(cfg.tile, cls, p, Vec2<S>(Vec2<S>::Zero()), rng);
+  const Vec2<S> origin = Vec2<S>::Zero();
+  Tile<S> t = make_tile(cfg.tile, cls, p, origin, rng);
   t.row = row;
   t.col = 0;
   t.seed = inst;
@@ -142,7 +143,8 @@ Tile<S> make_tier_tile(const WorldConfig<S>& cfg, TerrainClass cls, Tier tier, S
   if (tier != Tier::real) return make_row_tile(cfg, cls, tier_row(tier), split, seed);
   const std::uint64_t inst = instance_seed(split, seed, -1, static_cast<int>(cls));
   core::Rng rng(inst);
-  Tile<S> t = make_tile(cfg.tile, cls, real_course_params<S>(), Vec2<S>(Vec2<S>::Zero()), rng);
+  const Vec2<S> origin = Vec2<S>::Zero();
+  Tile<S> t = make_tile(cfg.tile, cls, real_course_params<S>(), origin, rng);
   t.row = -1;
   t.col = 0;
   t.seed = inst;
