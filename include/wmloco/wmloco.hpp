@@ -2,6 +2,7 @@
 /// \file Everything in wmloco. Meant for examples and quick experiments; library and test code
 /// include the module headers they use.
 #include <wmloco/core.hpp>
+#include <wmloco/autodiff.hpp>
 #include <wmloco/nn.hpp>
 #include <wmloco/terrain.hpp>
 #include <wmloco/sensors.hpp>
