@@ -145,7 +145,8 @@ class RewardManager {
     static_assert(RewardTerm<std::decay_t<decltype(term)>, S>);
     auto row = values_.row(slot);
     term.evaluate(in, row);
-    if (cfg_.check_finite) {
+    // one vectorised pass; the env is looked up only on failure
+    if (cfg_.check_finite && !row.allFinite()) {
       for (Index j = 0; j < envs_; ++j)
         WMLOCO_REQUIRE(std::isfinite(row[j]), "reward term '", term.name,
                        "' is not finite (", row[j], ") for env ", j);

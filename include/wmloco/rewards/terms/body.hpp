@@ -135,16 +135,16 @@ struct JointPosLimits {
   static constexpr std::string_view name = "joint_pos_limits";
   S soft_factor = S(0.9);  ///< legged_gym `soft_dof_pos_limit`
   void evaluate(const StepInputs<S>& in, Eigen::Ref<RowVecX<S>> out) const {
-    const Index nj = in.joint_pos.rows();
-    for (Index j = 0; j < out.size(); ++j) {
-      S r = 0;
-      for (Index k = 0; k < nj; ++k) {
-        const S mid = (in.joint_pos_lower[k] + in.joint_pos_upper[k]) / 2;
-        const S half = (in.joint_pos_upper[k] - in.joint_pos_lower[k]) / 2 * soft_factor;
+    out.setZero();
+    // joint-major, so the soft bounds are computed once per joint
+    for (Index k = 0; k < in.joint_pos.rows(); ++k) {
+      const S mid = (in.joint_pos_lower[k] + in.joint_pos_upper[k]) / 2;
+      const S half = (in.joint_pos_upper[k] - in.joint_pos_lower[k]) / 2 * soft_factor;
+      const S lo = mid - half, hi = mid + half;
+      for (Index j = 0; j < out.size(); ++j) {
         const S q = in.joint_pos(k, j);
-        r += std::max(S(0), (mid - half) - q) + std::max(S(0), q - (mid + half));
+        out[j] += std::max(S(0), lo - q) + std::max(S(0), q - hi);
       }
-      out[j] = r;
     }
   }
 };

@@ -177,27 +177,31 @@ struct StoneTopContact {
       consumed.assign(static_cast<std::size_t>(stones * envs), 0);
     }
     for (Index j = 0; j < out.size(); ++j) {
+      // raw column pointers: the flag stores would otherwise force reloads of `in` each stone
+      const S* ratio = &in.stone_ratio(0, j);
+      const S* plateau = &in.stone_plateau_ratio(0, j);
+      const S* lanes = &in.stone_lane(0, j);
+      char* used = consumed.data() + j * stones;
       S r = 0;
       for (Index m = 0; m < stones; ++m) {
-        const S lane_value = in.stone_lane(m, j);
-        if (lane_value < S(-1.5)) continue;
-        const int lane = static_cast<int>(std::lround(lane_value));
-        char& used = consumed[static_cast<std::size_t>(j * stones + m)];
+        const S c[2] = {ratio[2 * m], ratio[2 * m + 1]};
+        // most stones are far from both feet
+        if (c[0] <= S(0) && c[1] <= S(0)) continue;
+        if (lanes[m] < S(-1.5)) continue;
+        const int lane = lanes[m] > S(0.5) ? 1 : (lanes[m] > S(-0.5) ? 0 : -1);
         S best = 0;
         bool qualifies = false;
         for (int f = 0; f < 2; ++f) {
-          const S c = in.stone_ratio(2 * m + f, j);
           if (lane >= 0 && f != lane) {
-            r -= lane_penalty * c;
-          } else if (!used && c >= contact_min) {
+            r -= lane_penalty * c[f];
+          } else if (!used[m] && c[f] >= contact_min) {
             qualifies = true;
-            const S plateau = in.stone_plateau_ratio(2 * m + f, j);
-            best = std::max(best, base_credit + plateau_credit * plateau);
+            best = std::max(best, base_credit + plateau_credit * plateau[2 * m + f]);
           }
         }
         if (qualifies) {
           r += best;
-          used = 1;
+          used[m] = 1;
         }
       }
       out[j] = r;
