@@ -105,9 +105,9 @@ class DepthCamera {
     fy_ = S(c.height) / 2 / std::tan(c.vfov_deg * to_rad / 2);
     mount_ = {c.mount_position,
               core::quat_from_rpy(c.mount_rpy.x(), c.mount_rpy.y(), c.mount_rpy.z())};
-    directions_.resize(3, Index(c.width) * c.height);
+    directions_.reserve(std::size_t(c.width) * std::size_t(c.height));
     for (int v = 0; v < c.height; ++v)
-      for (int u = 0; u < c.width; ++u) directions_.col(Index(v) * c.width + u) = direction(u, v);
+      for (int u = 0; u < c.width; ++u) directions_.push_back(direction(u, v));
   }
 
   const Config& config() const { return config_; }
@@ -139,7 +139,8 @@ class DepthCamera {
     core::Ray<S> ray{camera.position, Vec3<S>::UnitX()};
     for (int v = v0; v < v0 + h; ++v)
       for (int u = u0; u < u0 + w; ++u) {
-        ray.direction = camera.rotation * directions_.col(Index(v) * c.width + u);
+        ray.direction =
+            camera.rotation * directions_[std::size_t(v) * std::size_t(c.width) + std::size_t(u)];
         S d = static_cast<S>(world.raycast(ray, c.far));
         if (!(d <= c.far)) {
           d = c.far;  // a miss (+inf)
@@ -157,7 +158,7 @@ class DepthCamera {
   Config config_;
   S fx_ = 0, fy_ = 0;
   core::Pose<S> mount_;
-  MatX<S> directions_;  // 3 × (W·H) camera-frame directions, x component 1
+  std::vector<Vec3<S>> directions_;  // W·H camera-frame directions, row-major, x component 1
 };
 
 namespace detail {
