@@ -99,4 +99,9 @@ TEST_CASE("feet on generated stairs and stones land in the right zones", "[senso
     CHECK(so[k].best_stone == int(k));
     CHECK(so[k].best_stone_points == 100);  // easy stones (33 cm) are larger than the 18 × 7 sole
   }
+
+  // a flat tile has no zones: every count is zero
+  const auto flat = tile_of(terrain::TerrainClass::flat, terrain::Tier::easy);
+  const auto fo = counts_for(flat.zones, {upright(flat.spawn.x(), flat.spawn.y(), 0.035)});
+  CHECK(fo[0] == sensors::FootZoneCounts{});
 }
