@@ -166,3 +166,26 @@ TEST_CASE("malformed JSON terrain is rejected naming the field", "[terrain][expo
   CHECK_THROWS_WITH(load_world_json<S>("/nonexistent/terrain.json"),
                     Catch::Contains("cannot open \"/nonexistent/terrain.json\""));
 }
+
+TEST_CASE("height map samples the terrain on a regular grid", "[terrain][export]") {
+  const Tile<S> t = make_tier_tile(WorldConfig<S>{}, TerrainClass::stairs, Tier::hard,
+                                   Split::eval, 2);
+  const World<S> w = make_single_tile_world(t);
+  const core::Rect<S> r{Vec2<S>(0, 0), Vec2<S>(8, 8)};
+  const MatX<S> h = sample_heights(w, r, S(0.1));
+  REQUIRE(h.rows() == 81);
+  REQUIRE(h.cols() == 81);
+  CHECK(h.maxCoeff() == Approx(5 * t.params.riser));  // the landing
+  CHECK(h(0, 0) == 0.0);
+  CHECK(h(40, 40) == w.height_at(4.0, 4.0));
+  CHECK_THROWS_WITH(sample_heights(w, r, S(0)), Catch::Contains("step must be > 0, got 0"));
+}
+
+TEST_CASE("tile_index_at finds the tile under a point", "[terrain][world]") {
+  const World<S> w = make_grid_world(WorldConfig<S>{}, Split::train, 2);
+  CHECK(w.tile_index_at(0.5, 0.5) == 0);
+  CHECK(w.tile_index_at(8.5, 0.5) == w.cols());      // row 1, col 0
+  CHECK(w.tile_index_at(20.0, 17.0) == 2 * w.cols() + 2);
+  CHECK(w.tile_index_at(-1, 0) == -1);
+  CHECK(w.tile_index_at(81, 0) == -1);
+}

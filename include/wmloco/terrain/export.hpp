@@ -313,6 +313,26 @@ std::string to_mjcf(const std::vector<core::Aabb<S>>& boxes,
   return out.str();
 }
 
+/// A height map of `region` sampled every `step` m (row i ↔ x = lo.x + i·step, col j ↔
+/// y = lo.y + j·step, both ends included): the world's `height_at`, −∞ off the terrain. An
+/// approximation for tools that want a grid; the boxes stay the reference.
+template <Scalar S, class W>
+  requires HeightQueryable<W, S>
+MatX<S> sample_heights(const W& world, const core::Rect<S>& region, S step) {
+  WMLOCO_REQUIRE(step > 0, "height-map step must be > 0, got ", step);
+  WMLOCO_REQUIRE(region.lo.x() <= region.hi.x() && region.lo.y() <= region.hi.y(),
+                 "height-map region is inverted: [", region.lo.transpose(), "] to [",
+                 region.hi.transpose(), "]");
+  const Index nx = Index(std::floor((region.hi.x() - region.lo.x()) / step + S(1e-6))) + 1;
+  const Index ny = Index(std::floor((region.hi.y() - region.lo.y()) / step + S(1e-6))) + 1;
+  MatX<S> h(nx, ny);
+  for (Index j = 0; j < ny; ++j) {
+    for (Index i = 0; i < nx; ++i)
+      h(i, j) = world.height_at(region.lo.x() + S(i) * step, region.lo.y() + S(j) * step);
+  }
+  return h;
+}
+
 /// Writes `text` to `path`; throws naming the path when it cannot.
 inline void write_file(const std::string& path, const std::string& text) {
   std::ofstream f(path, std::ios::binary);

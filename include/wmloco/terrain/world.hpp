@@ -56,6 +56,14 @@ class World {
                    ") outside the ", rows_, " x ", cols_, " grid");
     return tiles_[std::size_t(row) * std::size_t(cols_) + std::size_t(col)];
   }
+  /// The index into `tiles()` of the tile whose rectangle holds (x, y) (closed; the lower tile
+  /// on a shared edge), or −1 off the grid.
+  int tile_index_at(S x, S y) const {
+    for (std::size_t i = 0; i < tiles_.size(); ++i) {
+      if (tiles_[i].rect().contains(x, y)) return static_cast<int>(i);
+    }
+    return -1;
+  }
   /// Every box of every tile.
   const std::vector<core::Aabb<S>>& boxes() const { return boxes_; }
   /// The zones of every tile, concatenated (tile order).
