@@ -6,3 +6,4 @@
 #include <wmloco/nn.hpp>
 #include <wmloco/terrain.hpp>
 #include <wmloco/sensors.hpp>
+#include <wmloco/rewards.hpp>
