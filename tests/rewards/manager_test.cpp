@@ -239,3 +239,35 @@ TEST_CASE("the manager works in float", "[rewards][manager]") {
     CHECK(tf.cast<double>().isApprox(td, 1e-4));
   }
 }
+
+TEST_CASE("inputs are validated at the boundary, naming the member", "[rewards][manager]") {
+  const Index n = 3;
+  RowVecX<double> total(n);
+  RewardManager<double> stairs({}, stairs_schedule(), n);
+  RewardManager<double> stones({}, stones_schedule(), n);
+  auto in = busy_inputs(n);
+  in.foot_vel = MatX<double>::Zero(3, n);
+  CHECK_THROWS_WITH(stairs.compute(in, total),
+                    Catch::Contains("reward input foot_vel: expected 6 x 3, got 3 x 3"));
+  in = busy_inputs(n);
+  in.default_joint_pos = VecX<double>::Zero(11);
+  CHECK_THROWS_WITH(stairs.compute(in, total), Catch::Contains("default_joint_pos"));
+  in = busy_inputs(n);
+  in.dt = 0;
+  CHECK_THROWS_WITH(stairs.compute(in, total), Catch::Contains("dt must be > 0"));
+  // a stairs task need not fill the stone inputs; the stones schedule needs them
+  in = busy_inputs(n);
+  in.stone_lane.resize(0, 0);
+  in.stone_ratio.resize(0, 0);
+  in.stone_plateau_ratio.resize(0, 0);
+  CHECK_NOTHROW(stairs.compute(in, total));
+  CHECK_THROWS_WITH(stones.compute(in, total), Catch::Contains("stone_lane"));
+  in = busy_inputs(n);
+  in.tread_ratio = MatX<double>::Zero(4, n);  // 3 regions need 6 rows
+  CHECK_THROWS_WITH(stairs.compute(in, total), Catch::Contains("tread_ratio: expected 6 x 3"));
+  CHECK_NOTHROW(stones.compute(in, total));
+  // the G1 hip indices need at least 9 joints
+  const auto six = make_inputs(n, 6);
+  CHECK_THROWS_WITH(stones.compute(six, total),
+                    Catch::Contains("hip_deviation: joint index 7 out of range for 6 joints"));
+}

@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 
+#include <wmloco/core/check.hpp>
 #include <wmloco/core/eigen.hpp>
 
 namespace wmloco::rewards {
@@ -80,6 +81,61 @@ struct StepInputs {
 template <Scalar S>
 Index num_envs(const StepInputs<S>& in) {
   return in.command.cols();
+}
+
+namespace detail {
+template <class M>
+void require_shape(const M& m, Index rows, Index cols, const char* field) {
+  WMLOCO_REQUIRE(m.rows() == rows && m.cols() == cols, "reward input ", field, ": expected ",
+                 rows, " x ", cols, ", got ", m.rows(), " x ", m.cols());
+}
+}  // namespace detail
+
+/// Validates the members every schedule reads: N = command.cols() > 0, J = joint_pos.rows(),
+/// A = action.rows(), each member with its documented shape, Δt > 0 and finite. The zone members
+/// of the tread and stone terms are checked by those terms (`check`), so a stairs task need not
+/// fill the stone inputs. Throws `wmloco::Error` naming the member and both shapes.
+template <Scalar S>
+void require_inputs(const StepInputs<S>& in) {
+  const Index n = in.command.cols();
+  const Index j = in.joint_pos.rows();
+  const Index a = in.action.rows();
+  WMLOCO_REQUIRE(n > 0, "reward input command: expected 3 x N with N > 0, got ",
+                 in.command.rows(), " x ", n);
+  WMLOCO_REQUIRE(std::isfinite(in.dt) && in.dt > S(0), "reward input dt must be > 0, got ",
+                 in.dt);
+  using detail::require_shape;
+  require_shape(in.command, 3, n, "command");
+  require_shape(in.base_lin_vel, 3, n, "base_lin_vel");
+  require_shape(in.base_ang_vel, 3, n, "base_ang_vel");
+  require_shape(in.projected_gravity, 3, n, "projected_gravity");
+  require_shape(in.torso_projected_gravity, 3, n, "torso_projected_gravity");
+  require_shape(in.base_yaw, 1, n, "base_yaw");
+  require_shape(in.target_heading, 1, n, "target_heading");
+  require_shape(in.joint_pos, j, n, "joint_pos");
+  require_shape(in.joint_vel, j, n, "joint_vel");
+  require_shape(in.joint_vel_prev, j, n, "joint_vel_prev");
+  require_shape(in.joint_torque, j, n, "joint_torque");
+  require_shape(in.default_joint_pos, j, 1, "default_joint_pos");
+  require_shape(in.joint_pos_lower, j, 1, "joint_pos_lower");
+  require_shape(in.joint_pos_upper, j, 1, "joint_pos_upper");
+  require_shape(in.joint_vel_limit, j, 1, "joint_vel_limit");
+  require_shape(in.torque_limit, j, 1, "torque_limit");
+  require_shape(in.action, a, n, "action");
+  require_shape(in.prev_action, a, n, "prev_action");
+  require_shape(in.foot_contact, 2, n, "foot_contact");
+  require_shape(in.foot_force, 2, n, "foot_force");
+  require_shape(in.foot_vel, 6, n, "foot_vel");
+  require_shape(in.foot_projected_gravity, 6, n, "foot_projected_gravity");
+  require_shape(in.foot_support_ratio, 2, n, "foot_support_ratio");
+  require_shape(in.foot_pos, 6, n, "foot_pos");
+  require_shape(in.boundary_points, 1, n, "boundary_points");
+  require_shape(in.riser_points, 1, n, "riser_points");
+  require_shape(in.pillar_contacts, 1, n, "pillar_contacts");
+  require_shape(in.undesired_contacts, 1, n, "undesired_contacts");
+  require_shape(in.terminated, 1, n, "terminated");
+  require_shape(in.timed_out, 1, n, "timed_out");
+  require_shape(in.episode_time, 1, n, "episode_time");
 }
 
 /// Threshold below which a command component counts as zero (legged_gym's 0.1).

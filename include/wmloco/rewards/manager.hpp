@@ -78,8 +78,13 @@ class RewardManager {
   /// \param[out] total [1 × N] Σ_i w_i·r_i (·Δt when scale_by_dt)
   /// \throws wmloco::Error naming the term and env when check_finite and a value is not finite
   void compute(const StepInputs<S>& in, Eigen::Ref<RowVecX<S>> total) {
+    require_inputs(in);
     WMLOCO_REQUIRE(num_envs(in) == envs_, "reward inputs: expected ", envs_, " envs, got ",
                    num_envs(in));
+    // terms with inputs of their own validate them, when present
+    [&]<std::size_t... I>(std::index_sequence<I...>) {
+      ((slot_[I] >= 0 ? check_one(std::get<I>(terms_), in) : void()), ...);
+    }(std::make_index_sequence<num_terms>{});
     WMLOCO_CHECK_SIZE(total.size(), envs_, "reward total");
     total.setZero();
     const S scale = cfg_.scale_by_dt ? in.dt : S(1);
@@ -135,6 +140,11 @@ class RewardManager {
   template <class Fn>
   void for_each_term(Fn&& fn) {
     std::apply([&](auto&... t) { (fn(t), ...); }, terms_);
+  }
+
+  template <class T>
+  static void check_one(const T& term, const StepInputs<S>& in) {
+    if constexpr (requires { term.check(in); }) term.check(in);
   }
 
   template <std::size_t I>

@@ -22,6 +22,12 @@ struct HipDeviation {
   /// hip roll / yaw joint indices; default: the 12-DoF G1 order (left hip pitch, roll, yaw,
   /// knee, ankle pitch, roll, then the right leg)
   std::vector<Index> joints{1, 2, 7, 8};
+  /// Validates the joint indices against J.
+  void check(const StepInputs<S>& in) const {
+    for (const Index k : joints)
+      WMLOCO_REQUIRE(k >= 0 && k < in.joint_pos.rows(), "reward term hip_deviation: joint index ", k,
+                     " out of range for ", in.joint_pos.rows(), " joints");
+  }
   void evaluate(const StepInputs<S>& in, Eigen::Ref<RowVecX<S>> out) const {
     for (Index j = 0; j < out.size(); ++j) {
       S r = 0;
@@ -115,6 +121,12 @@ template <Scalar S>
 struct UpperBodyFreeze {
   static constexpr std::string_view name = "upper_body_freeze";
   std::vector<Index> joints{};  ///< upper-body joint indices
+  /// Validates the joint indices against J.
+  void check(const StepInputs<S>& in) const {
+    for (const Index k : joints)
+      WMLOCO_REQUIRE(k >= 0 && k < in.joint_pos.rows(), "reward term upper_body_freeze: joint index ", k,
+                     " out of range for ", in.joint_pos.rows(), " joints");
+  }
   void evaluate(const StepInputs<S>& in, Eigen::Ref<RowVecX<S>> out) const {
     for (Index j = 0; j < out.size(); ++j) {
       S r = 0;

@@ -90,6 +90,13 @@ struct StairTreadSequence {
     return std::clamp(depth / (2 * v * dt), tau_min, tau_max);
   }
 
+  /// Validates the tread inputs: tread_depth [R × N], tread_ratio [2R × N].
+  void check(const StepInputs<S>& in) const {
+    const Index n = in.command.cols();
+    detail::require_shape(in.tread_depth, in.tread_depth.rows(), n, "tread_depth");
+    detail::require_shape(in.tread_ratio, 2 * in.tread_depth.rows(), n, "tread_ratio");
+  }
+
   void evaluate(const StepInputs<S>& in, Eigen::Ref<RowVecX<S>> out) {
     WMLOCO_CHECK_SIZE(static_cast<Index>(state.size()), out.size(), "stair_tread_sequence state");
     WMLOCO_CHECK_SIZE(in.tread_ratio.rows(), 2 * in.tread_depth.rows(), "tread_ratio rows");
@@ -164,6 +171,15 @@ struct StoneTopContact {
   /// True when stone m of env j has been consumed since the env's last reset.
   bool is_consumed(Index j, Index m) const {
     return m < stones && consumed[static_cast<std::size_t>(j * stones + m)] != 0;
+  }
+
+  /// Validates the stone inputs: stone_lane [M × N], stone_ratio and stone_plateau_ratio
+  /// [2M × N].
+  void check(const StepInputs<S>& in) const {
+    const Index n = in.command.cols(), m = in.stone_lane.rows();
+    detail::require_shape(in.stone_lane, m, n, "stone_lane");
+    detail::require_shape(in.stone_ratio, 2 * m, n, "stone_ratio");
+    detail::require_shape(in.stone_plateau_ratio, 2 * m, n, "stone_plateau_ratio");
   }
 
   void evaluate(const StepInputs<S>& in, Eigen::Ref<RowVecX<S>> out) {
