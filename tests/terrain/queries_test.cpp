@@ -84,7 +84,8 @@ TEST_CASE("spatial index equals brute force on random rays and points", "[terrai
         Vec3<S> d(rng.normal<S>(), rng.normal<S>(), rng.normal<S>());
         if (i % 5 == 0) d.x() = 0;  // axis-parallel components
         if (i % 7 == 0) d.y() = 0;
-        const S t_max = rng.uniform<S>(0.5, 20);
+        const S inf = std::numeric_limits<S>::infinity();
+        const S t_max = i % 11 == 0 ? inf : rng.uniform<S>(0.5, 20);
         const S a = idx.raycast({o, d}, t_max), b = brute_raycast(boxes, {o, d}, t_max);
         INFO("cell " << cell << " ray " << i);
         if (std::isinf(b)) CHECK(std::isinf(a));
@@ -222,4 +223,13 @@ TEST_CASE("index rejects bad boxes and cell sizes", "[terrain][errors]") {
   const BoxIndex<S> empty(std::vector<core::Aabb<S>>{}, 0.5);
   CHECK(std::isinf(empty.raycast({Vec3<S>::Zero(), Vec3<S>(0, 0, -1)}, 3)));
   CHECK(empty.height_at(0, 0) == -std::numeric_limits<S>::infinity());
+  // non-finite queries neither crash nor hang
+  const BoxIndex<S> idx(std::vector<core::Aabb<S>>{box<S>(0, 0, 0, 1, 1, 1)}, 0.5);
+  const S nan = std::numeric_limits<S>::quiet_NaN(), inf = std::numeric_limits<S>::infinity();
+  CHECK(idx.height_at(nan, 0.5) == -inf);
+  CHECK(idx.height_at(1e30, -1e30) == -inf);
+  CHECK_FALSE(idx.inside(Vec3<S>(nan, 0.5, 0.5)));
+  CHECK(std::isnan(idx.signed_distance(Vec3<S>(nan, 0, 0))));
+  CHECK(idx.signed_distance(Vec3<S>(1e6, 0.5, 0.5)) == Approx(1e6 - 1));
+  CHECK(idx.raycast({Vec3<S>(-1e30, 0.5, 0.5), Vec3<S>(1, 0, 0)}, inf) == Approx(1e30));
 }

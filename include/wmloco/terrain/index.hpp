@@ -213,8 +213,8 @@ class BoxIndex {
     }
     // the cell holding the entry point, then a 2-D DDA
     const S ex = o[0] + t_enter * d[0], ey = o[1] + t_enter * d[1];
-    int ix = std::clamp(static_cast<int>(std::floor((ex - origin_.x()) * inv_cell_)), 0, nx_ - 1);
-    int iy = std::clamp(static_cast<int>(std::floor((ey - origin_.y()) * inv_cell_)), 0, ny_ - 1);
+    int ix = clamp_cell(std::floor((ex - origin_.x()) * inv_cell_), nx_);
+    int iy = clamp_cell(std::floor((ey - origin_.y()) * inv_cell_), ny_);
     const int step_x = d[0] > 0 ? 1 : -1;
     const int step_y = d[1] > 0 ? 1 : -1;
     const S dtx = d[0] != 0 ? std::abs(cell_ * inv[0]) : inf;
@@ -300,9 +300,11 @@ class BoxIndex {
 
   /// The signed distance of `brute_signed_distance`, searching squares of growing radius around
   /// p until the best distance found lies within the square (so no unvisited box can be nearer).
+  /// NaN for a non-finite p.
   S signed_distance(const Vec3<S>& p) const {
     S best = std::numeric_limits<S>::infinity();
     if (num_boxes_ == 0) return best;
+    if (!p.allFinite()) return std::numeric_limits<S>::quiet_NaN();
     const S reach = (bounds_.size().template head<2>()).norm() +
                     (p.template head<2>() - bounds_.center().template head<2>()).norm();
     for (S r = cell_; ; r *= 2) {
@@ -334,10 +336,15 @@ class BoxIndex {
   }
 
  private:
+  // clamp before the cast (far-away or infinite coordinates must not overflow int); NaN → 0
+  static int clamp_cell(S f, int n) {
+    return f >= 0 ? (f < S(n - 1) ? static_cast<int>(f) : n - 1) : 0;
+  }
+  // the cell coordinate of v, or −1 / max(nx, ny) beyond either end; NaN → −1
   int cell_index(S v, S o) const {
     const S f = std::floor((v - o) * inv_cell_);
-    // clamp before the cast: far-away or infinite coordinates must not overflow int
-    return static_cast<int>(std::clamp(f, S(-1), S(std::max(nx_, ny_))));
+    const int n = std::max(nx_, ny_);
+    return f >= 0 ? (f < S(n) ? static_cast<int>(f) : n) : -1;
   }
   long cell_of(S x, S y) const {
     if (num_boxes_ == 0) return -1;
