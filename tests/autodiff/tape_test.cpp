@@ -1,5 +1,9 @@
 #include <catch2/catch.hpp>
 
+#include <cmath>
+#include <span>
+#include <vector>
+
 #include <wmloco/autodiff.hpp>
 #include <wmloco/core/rng.hpp>
 
@@ -160,4 +164,23 @@ TEST_CASE("backward checks its root", "[autodiff][tape]") {
   CHECK_THROWS_AS(t.backward(x), CheckError);  // not 1x1
   const auto c = ad::sum(t, t.constant(MatX<double>::Ones(2, 2)));
   CHECK_THROWS_WITH(t.backward(c), Catch::Contains("depends on no parameter"));
+}
+
+TEST_CASE("with gradients disabled ops over parameters get no gradient buffer",
+          "[autodiff][tape]") {
+  ad::Tape<double> t;
+  MatX<double> w = MatX<double>::Ones(3, 3), dw = MatX<double>::Zero(3, 3);
+  const MatX<double> x = MatX<double>::Ones(3, 5);
+  const auto p = t.param(w, dw);
+  t.set_grad_enabled(false);
+  const auto y = ad::tanh(t, ad::linear(t, p, t.view(x)));
+  const auto c = ad::concat_rows(t, {y, y, y, y});
+  t.set_grad_enabled(true);
+  CHECK(!t.requires_grad(y));
+  CHECK(!t.requires_grad(c));
+  CHECK(t.value(y)(0, 0) == Approx(std::tanh(3.0)));
+  // the same graph with gradients on differentiates as usual
+  const auto z = ad::sum(t, ad::tanh(t, ad::linear(t, p, t.view(x))));
+  t.backward(z);
+  CHECK(dw(0, 0) == Approx(5 * (1 - std::tanh(3.0) * std::tanh(3.0))));
 }

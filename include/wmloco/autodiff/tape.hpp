@@ -99,6 +99,12 @@ class Tape {
   /// Drops every node; keeps the memory.
   void clear() { rewind(Mark{}); }
 
+  /// Gradient tracking for op nodes pushed from now on (default on). Off is PyTorch's
+  /// `no_grad`: ops get no gradient buffer even over parameters or inputs, so a forward-only
+  /// pass (old log-probabilities, targets) neither allocates nor zeroes gradients.
+  void set_grad_enabled(bool enabled) { grad_enabled_ = enabled; }
+  bool grad_enabled() const { return grad_enabled_; }
+
   std::size_t size() const { return nodes_.size(); }
   /// Scalars held by the arena's blocks (memory in use at the high-water mark).
   Index capacity_scalars() const {
@@ -180,7 +186,7 @@ class Tape {
            std::initializer_list<Var> inputs) {
     bool needs_grad = false;
     for (Var in : inputs) needs_grad = needs_grad || requires_grad(in);
-    return make(backward, rows, cols, inputs, true, needs_grad);
+    return make(backward, rows, cols, inputs, true, needs_grad && grad_enabled_);
   }
   /// As `push`, over any number of inputs (e.g. a concatenation of many parts). All ids are kept
   /// in the node's `in_list` (read them with `Node::input(k)`); the first three also in `in`.
@@ -194,7 +200,8 @@ class Tape {
       ids[k] = inputs[k].id;
     }
     const std::size_t first = std::min<std::size_t>(inputs.size(), 3);
-    const Var v = make(backward, rows, cols, std::initializer_list<Var>{}, true, needs_grad);
+    const Var v =
+        make(backward, rows, cols, std::initializer_list<Var>{}, true, needs_grad && grad_enabled_);
     Node<S>& n = nodes_[idx(v)];
     for (std::size_t k = 0; k < first; ++k) n.in[k] = ids[k];
     n.in_list = ids;
@@ -351,6 +358,7 @@ class Tape {
   std::vector<Block> blocks_;
   std::size_t block_ = 0;
   Index offset_ = 0;
+  bool grad_enabled_ = true;
 };
 
 }  // namespace wmloco::autodiff
