@@ -73,6 +73,7 @@ Var elu(Tape<S>& t, Var x, S alpha = 1);
 /// x·σ(x).
 template <Scalar S>
 Var silu(Tape<S>& t, Var x);
+/// tanh(x), gradient 1 − y².
 template <Scalar S>
 Var tanh(Tape<S>& t, Var x);
 /// σ(x) = 1 / (1 + e^−x).
@@ -81,12 +82,16 @@ Var sigmoid(Tape<S>& t, Var x);
 /// log(1 + e^x); x above 20 passes through (PyTorch's threshold).
 template <Scalar S>
 Var softplus(Tape<S>& t, Var x);
+/// e^x.
 template <Scalar S>
 Var exp(Tape<S>& t, Var x);
+/// Natural log of x (> 0).
 template <Scalar S>
 Var log(Tape<S>& t, Var x);
+/// x².
 template <Scalar S>
 Var square(Tape<S>& t, Var x);
+/// √x (x > 0 for a finite gradient 1 / (2√x)).
 template <Scalar S>
 Var sqrt(Tape<S>& t, Var x);
 
