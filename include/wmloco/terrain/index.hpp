@@ -5,7 +5,8 @@
 /// boxes near the query, not on how many boxes the world holds.
 ///
 /// The `brute_*` functions answer the same queries by looping over every box: the independent
-/// reference of the tests and the baseline of the benchmark.
+/// reference of the tests and the baseline of the benchmark. The 8-wide box groups use the
+/// GCC / Clang vector extensions (plain SSE without -march, AVX with it).
 
 #include <algorithm>
 #include <cmath>
@@ -118,6 +119,10 @@ class BoxIndex {
                      b.hi.transpose(), "]");
       bounds_.merge(b);
     }
+    for (int a = 0; a < 3; ++a) {
+      bnd_[a] = bounds_.lo[a];
+      bnd_[3 + a] = bounds_.hi[a];
+    }
     cell_ = cell_size;
     inv_cell_ = S(1) / cell_size;
     num_boxes_ = boxes.size();
@@ -125,7 +130,6 @@ class BoxIndex {
       nx_ = ny_ = 0;
       start_.assign(1, 0);
       packed_.clear();
-      ids_.clear();
       return;
     }
     origin_ = bounds_.lo.template head<2>();
@@ -140,13 +144,11 @@ class BoxIndex {
     for (std::size_t c = 0; c < ncell; ++c) count[c + 1] += count[c];
     start_ = count;
     packed_.resize(static_cast<std::size_t>(start_.back()));
-    ids_.resize(packed_.size());
     std::vector<int> fill(start_.begin(), start_.end() - 1);
     for_cells(boxes, [&](std::size_t i, std::size_t c) {
       const auto& b = boxes[i];
       const auto k = static_cast<std::size_t>(fill[c]++);
       packed_[k] = {{b.lo.x(), b.lo.y(), b.lo.z()}, {b.hi.x(), b.hi.y(), b.hi.z()}};
-      ids_[k] = static_cast<int>(i);
     });
     // the 8-wide groups: cell c owns groups [gstart_[c], gstart_[c + 1])
     gstart_.assign(ncell + 1, 0);
@@ -201,37 +203,36 @@ class BoxIndex {
     const int near[3] = {inv[0] < 0 ? 3 : 0, inv[1] < 0 ? 4 : 1, inv[2] < 0 ? 5 : 2};
     const int far[3] = {near[0] < 3 ? 3 : 0, near[1] < 3 ? 4 : 1, near[2] < 3 ? 5 : 2};
     // clip to the world's bounds
-    S t_enter = 0;
-    if (!detail::slab_hit(bounds_.lo.data(), bounds_.hi.data(), o, inv, S(0), t_max, t_enter))
-      return inf;
-    S t_exit = t_max;
+    S t_enter = 0, t_exit = t_max;
     for (int a = 0; a < 3; ++a) {
-      const S t0 = (bounds_.lo[a] - o[a]) * inv[a];
-      const S t1 = (bounds_.hi[a] - o[a]) * inv[a];
-      const S t_far = t0 > t1 ? t0 : t1;
-      t_exit = t_far < t_exit ? t_far : t_exit;
+      const S tn = (bnd_[near[a]] - o[a]) * inv[a];
+      const S tf = (bnd_[far[a]] - o[a]) * inv[a];
+      t_enter = tn > t_enter ? tn : t_enter;
+      t_exit = tf < t_exit ? tf : t_exit;
     }
+    if (!(t_enter <= t_exit)) return inf;
     // the cell holding the entry point, then a 2-D DDA
     const S ex = o[0] + t_enter * d[0], ey = o[1] + t_enter * d[1];
     int ix = clamp_cell(std::floor((ex - origin_.x()) * inv_cell_), nx_);
     int iy = clamp_cell(std::floor((ey - origin_.y()) * inv_cell_), ny_);
     const int step_x = d[0] > 0 ? 1 : -1;
     const int step_y = d[1] > 0 ? 1 : -1;
+    const long step_cy = d[1] > 0 ? long(nx_) : -long(nx_);
     const S dtx = d[0] != 0 ? std::abs(cell_ * inv[0]) : inf;
     const S dty = d[1] != 0 ? std::abs(cell_ * inv[1]) : inf;
     S next_x = d[0] != 0 ? (origin_.x() + S(ix + (d[0] > 0)) * cell_ - o[0]) * inv[0] : inf;
     S next_y = d[1] != 0 ? (origin_.y() + S(iy + (d[1] > 0)) * cell_ - o[1]) * inv[1] : inf;
     S best = inf;
-    S t_cell = t_enter;
+    long c = long(iy) * nx_ + ix;
+    S za = o[2] + t_enter * d[2];
     while (true) {
       const S t_out = std::min({next_x, next_y, t_exit});
-      const std::size_t c = static_cast<std::size_t>(iy) * static_cast<std::size_t>(nx_) +
-                            static_cast<std::size_t>(ix);
       // skip the cell when the ray's z over it misses the cell's z-range
-      const S za = o[2] + t_cell * d[2], zb = o[2] + t_out * d[2];
+      const S zb = o[2] + t_out * d[2];
       const S zmin = za < zb ? za : zb, zmax = za < zb ? zb : za;
-      if (zmax >= zlo_[c] && zmin <= zhi_[c]) {
-        for (int k = gstart_[c], e = gstart_[c + 1]; k < e; ++k) {
+      za = zb;
+      if (zmax >= zlo_[std::size_t(c)] && zmin <= zhi_[std::size_t(c)]) {
+        for (int k = gstart_[std::size_t(c)], e = gstart_[std::size_t(c) + 1]; k < e; ++k) {
           const Group& g = groups_[static_cast<std::size_t>(k)];
           // near and far planes picked once per ray by the direction's signs: no swaps
           const Lanes tnx = (g.v[near[0]] - o[0]) * inv[0];
@@ -257,13 +258,14 @@ class BoxIndex {
         }
       }
       if (best <= t_out || t_out >= t_exit) break;
-      t_cell = t_out;
       if (next_x < next_y) {
         ix += step_x;
+        c += step_x;
         next_x += dtx;
         if (ix < 0 || ix >= nx_) break;
       } else {
         iy += step_y;
+        c += step_cy;
         next_y += dty;
         if (iy < 0 || iy >= ny_) break;
       }
@@ -378,9 +380,9 @@ class BoxIndex {
   int ny_ = 0;
   std::size_t num_boxes_ = 0;
   core::Aabb<S> bounds_ = core::Aabb<S>::empty();
+  S bnd_[6] = {};  // bounds_ as lo x, y, z, hi x, y, z: indexed like Group::v
   std::vector<int> start_{0};
   std::vector<Packed> packed_;
-  std::vector<int> ids_;
   std::vector<int> gstart_{0};
   std::vector<Group> groups_;
   std::vector<S> zlo_;
