@@ -3,7 +3,7 @@
 #include <set>
 
 #include <wmloco/core/rng.hpp>
-#include <wmloco/ppo/normalizer.hpp>
+#include <wmloco/nn/normalizer.hpp>
 #include <wmloco/ppo/schedule.hpp>
 #include <wmloco/ppo/storage.hpp>
 
@@ -46,7 +46,7 @@ TEST_CASE("the running normaliser equals the statistics of all data seen", "[ppo
   MatX<double> all(4, 300);
   rng.fill_normal(all, 2.0);
   all.row(1).array() += 5.0;
-  ppo::Normalizer<double> norm(4);
+  nn::Normalizer<double> norm(4);
   for (Index b = 0; b < 300; b += 50) norm.update(all.middleCols(b, 50));
   const VecX<double> mean = all.rowwise().mean();
   const VecX<double> var = (all.colwise() - mean).array().square().rowwise().mean();

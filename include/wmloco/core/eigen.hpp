@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 #include <concepts>
 #include <cstdint>
+#include <type_traits>
 
 namespace wmloco {
 
@@ -29,6 +30,10 @@ template <class S> using MatRef = Eigen::Ref<MatX<S>>;
 template <class S> using ConstMatRef = Eigen::Ref<const MatX<S>>;
 template <class S> using VecRef = Eigen::Ref<VecX<S>>;
 template <class S> using ConstVecRef = Eigen::Ref<const VecX<S>>;
+/// The same Refs as parameters of function templates whose scalar is deduced from another
+/// argument: they do not take part in deduction, so a MatX, a block or a Map binds to them.
+template <class S> using MatArg = std::type_identity_t<Eigen::Ref<MatX<S>>>;
+template <class S> using ConstMatArg = std::type_identity_t<Eigen::Ref<const MatX<S>>>;
 template <class S> using MatMap = Eigen::Map<MatX<S>>;
 template <class S> using ConstMatMap = Eigen::Map<const MatX<S>>;
 

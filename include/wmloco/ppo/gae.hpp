@@ -3,7 +3,6 @@
 /// rsl_rl's time-out bootstrapping and advantage normalisation.
 
 #include <cmath>
-#include <type_traits>
 
 #include <wmloco/core/check.hpp>
 #include <wmloco/core/eigen.hpp>
@@ -14,9 +13,9 @@ namespace wmloco::ppo {
 /// r_t ← r_t + γ·V(s_t)·timeout_t. (The value of the truncated state stands in for the value
 /// of the unobserved next state.) All arguments [T × N].
 template <Scalar S>
-void bootstrap_time_outs(S gamma, std::type_identity_t<MatRef<S>> rewards,
-                         std::type_identity_t<ConstMatRef<S>> values,
-                         std::type_identity_t<ConstMatRef<S>> time_outs) {
+void bootstrap_time_outs(S gamma, MatArg<S> rewards,
+                         ConstMatArg<S> values,
+                         ConstMatArg<S> time_outs) {
   WMLOCO_CHECK(values.rows() == rewards.rows() && values.cols() == rewards.cols(),
                "values shape");
   WMLOCO_CHECK(time_outs.rows() == rewards.rows() && time_outs.cols() == rewards.cols(),
@@ -32,12 +31,12 @@ void bootstrap_time_outs(S gamma, std::type_identity_t<MatRef<S>> rewards,
 /// \param returns    [T × N] out
 /// \param advantages [T × N] out; normalised to zero mean, unit std (eps 1e-8) when `normalize`
 template <Scalar S>
-void compute_gae(S gamma, S lam, bool normalize, std::type_identity_t<ConstMatRef<S>> rewards,
-                 std::type_identity_t<ConstMatRef<S>> dones,
-                 std::type_identity_t<ConstMatRef<S>> values,
-                 std::type_identity_t<ConstMatRef<S>> last_values,
-                 std::type_identity_t<MatRef<S>> returns,
-                 std::type_identity_t<MatRef<S>> advantages) {
+void compute_gae(S gamma, S lam, bool normalize, ConstMatArg<S> rewards,
+                 ConstMatArg<S> dones,
+                 ConstMatArg<S> values,
+                 ConstMatArg<S> last_values,
+                 MatArg<S> returns,
+                 MatArg<S> advantages) {
   const Index T = rewards.rows(), N = rewards.cols();
   WMLOCO_CHECK_SIZE(dones.rows(), T, "dones rows");
   WMLOCO_CHECK_SIZE(values.rows(), T, "values rows");

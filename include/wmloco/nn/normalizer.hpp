@@ -7,7 +7,7 @@
 #include <wmloco/core/check.hpp>
 #include <wmloco/core/eigen.hpp>
 
-namespace wmloco::ppo {
+namespace wmloco::nn {
 
 template <Scalar S>
 struct Normalizer {
@@ -44,4 +44,4 @@ struct Normalizer {
   }
 };
 
-}  // namespace wmloco::ppo
+}  // namespace wmloco::nn
