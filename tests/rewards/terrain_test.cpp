@@ -196,3 +196,12 @@ TEST_CASE("stones: a wrong-foot overlap is penalised and does not consume", "[re
   CHECK_FALSE(stones.is_consumed(0, 0));
   CHECK(eval(stones, in)[0] == Approx(1.0 - 0.07));
 }
+
+TEST_CASE("stones: the stone count is fixed for a run", "[rewards][stones]") {
+  auto in = make_inputs(1, 12, 3, 2);
+  StoneTopContact<double> stones;
+  stones.resize(1);
+  eval(stones, in);
+  const auto more = make_inputs(1, 12, 3, 3);
+  CHECK_THROWS_WITH(eval(stones, more), Catch::Contains("stone count changed from 2 to 3"));
+}

@@ -145,7 +145,8 @@ struct StairTreadSequence {
 ///   base + plateau·ρ_plateau ∈ [0.5, 1]  (centre-plateau shaping: a centred foothold earns 1),
 /// the better of the two feet if both qualify on the same step. Lane gating: every step, each
 /// foot overlapping a stone tagged for the other foot costs lane_penalty·ρ (consumed or not), and
-/// that contact never consumes the stone. Stateful (consumed flags, sized from the stone rows).
+/// that contact never consumes the stone. Stateful: consumed flags, sized at the first step from
+/// the stone count M, which must then stay fixed (pad tiles with fewer stones with lane −2).
 template <Scalar S>
 struct StoneTopContact {
   static constexpr std::string_view name = "stone_top_contact";
@@ -154,13 +155,15 @@ struct StoneTopContact {
   S plateau_credit = S(0.5);  ///< paid in proportion to the sole's overlap with the plateau
   S lane_penalty = S(0.1);    ///< per step and unit wrong-foot overlap on a lane-tagged stone
 
-  Index envs = 0;                 ///< N
-  Index stones = 0;               ///< M the flags are sized for
-  std::vector<char> consumed;     ///< [M·N] env-major: consumed[j·M + m]
+  Index envs = 0;              ///< N
+  Index stones = 0;            ///< M, fixed by the first step after `resize`
+  bool sized = false;          ///< the flags have been sized for M
+  std::vector<char> consumed;  ///< [M·N] env-major: consumed[j·M + m]
 
   void resize(Index n) {
     envs = n;
     stones = 0;
+    sized = false;
     consumed.clear();
   }
   void reset(const EnvMask& mask) {
@@ -187,11 +190,14 @@ struct StoneTopContact {
     WMLOCO_CHECK_SIZE(in.stone_ratio.rows(), 2 * in.stone_lane.rows(), "stone_ratio rows");
     WMLOCO_CHECK_SIZE(in.stone_plateau_ratio.rows(), in.stone_ratio.rows(), "stone_plateau rows");
     const Index m_count = in.stone_lane.rows();
-    // the stone count is fixed by the terrain, so this sizes the flags once
-    if (m_count != stones) {
+    // the stone count is fixed for a run, so this sizes the flags once
+    if (!sized) {
       stones = m_count;
       consumed.assign(static_cast<std::size_t>(stones * envs), 0);
+      sized = true;
     }
+    WMLOCO_REQUIRE(m_count == stones, "stone_top_contact: the stone count changed from ", stones,
+                   " to ", m_count, "; pad every tile to one count with lane -2");
     for (Index j = 0; j < out.size(); ++j) {
       // raw column pointers: the flag stores would otherwise force reloads of `in` each stone
       const S* ratio = &in.stone_ratio(0, j);
