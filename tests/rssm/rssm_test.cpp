@@ -59,7 +59,9 @@ struct Sequence {
 template <class S>
 rssm::LossTerms build_loss(const rssm::Config& c, ad::Tape<S>& t, nn::ParamArena<S>& arena,
                            const rssm::Weights& w, const Sequence<S>& seq, std::uint64_t noise_seed) {
-  core::Rng noise(noise_seed);
+  core::Rng rng(noise_seed);
+  MatX<S> noise(c.noise_size(), seq.T * seq.B);
+  rssm::draw_noise(c, noise, rng);
   std::vector<ad::Var> embeds;
   for (const auto& e : seq.embeds) embeds.push_back(t.constant(e));
   const auto init = rssm::initial_state(c, t, arena, w, seq.B);
@@ -151,16 +153,17 @@ TEST_CASE("an episode start resets the state to the learned initial one", "[rssm
   init.fill_normal(a);
   init.fill_normal(garbage_h, 5.0);
   init.fill_normal(garbage_z, 5.0);
-  core::Rng n1(5), n2(5);
+  MatX<double> noise(c.noise_size(), 1);
+  init.fill_normal(noise);
   // a start after an arbitrary state …
   const auto after = rssm::observe_step(c, t, arena, w,
                                         rssm::TapeState{t.constant(garbage_h), t.constant(garbage_z)},
                                         t.constant(a), t.constant(e),
-                                        t.constant(MatX<double>::Ones(1, 1)), n1);
+                                        t.constant(MatX<double>::Ones(1, 1)), noise);
   // … equals the first step of a fresh episode with zero previous action
   const auto fresh = rssm::observe_step(c, t, arena, w, rssm::initial_state(c, t, arena, w, 1),
                                         t.constant(MatX<double>::Zero(c.action_input(), 1)),
-                                        t.constant(e), t.constant(MatX<double>::Zero(1, 1)), n2);
+                                        t.constant(e), t.constant(MatX<double>::Zero(1, 1)), noise);
   CHECK((MatX<double>(t.value(after.state.deter)) - t.value(fresh.state.deter)).norm() < 1e-12);
   CHECK((MatX<double>(t.value(after.state.stoch)) - t.value(fresh.state.stoch)).norm() < 1e-12);
 }
@@ -173,7 +176,9 @@ TEST_CASE("the categorical latent is one-hot per group with straight-through gra
   MatX<double> logits(c.stats_size(), 4);
   rng.fill_normal(logits);
   const auto x = t.input(logits);
-  const auto z = rssm::sample(c, t, x, rng);
+  MatX<double> uniform(c.noise_size(), 4);
+  rssm::draw_noise(c, uniform, rng);
+  const auto z = rssm::sample(c, t, x, uniform);
   const MatX<double> zv = t.value(z);
   for (Index b = 0; b < 4; ++b)
     for (Index g = 0; g < c.groups; ++g) {
@@ -243,9 +248,11 @@ TEST_CASE("the RSSM learns a hidden-phase sequence: reconstruction falls and the
     for (Index k = 0; k < T; ++k) embeds.push_back(ad::slice_cols(t, o, k * B, B));
     MatX<float> starts = MatX<float>::Zero(1, T * B);
     starts.leftCols(B).setOnes();
+    MatX<float> noise(c.noise_size(), T * B);
+    rssm::draw_noise(c, noise, data);
     const auto u = rssm::unroll(c, t, arena, w, rssm::initial_state(c, t, arena, w, B),
                                 std::span<const ad::Var>(embeds),
-                                t.constant(MatX<float>::Zero(1, T * B)), t.constant(starts), data);
+                                t.constant(MatX<float>::Zero(1, T * B)), t.constant(starts), noise);
     const auto l = rssm::world_model_loss(
         c, t, arena, w, u,
         rssm::Targets{o, t.constant(MatX<float>::Zero(c.depth_size(), T * B)),
@@ -277,4 +284,35 @@ TEST_CASE("the RSSM learns a hidden-phase sequence: reconstruction falls and the
   CHECK(mse1 < 0.15 * mse0);
   CHECK(kl1 < 0.4 * kl0);
   CHECK(prior_mse < 0.1);
+}
+
+TEST_CASE("the tape-free observe step equals the tape's for the same noise", "[rssm][inference]") {
+  for (auto latent : {rssm::Latent::gaussian, rssm::Latent::categorical}) {
+    const auto c = tiny_config(latent);
+    nn::ParamArena<float> arena;
+    core::Rng init(8);
+    const auto w = rssm::make_weights(c, arena, "wm", init);
+    init.fill_normal(arena.values(), 0.3f);
+    const Index n = 5;
+    auto state = rssm::make_state(c, arena, w, n);
+    auto ws = rssm::make_workspace<float>(c, w, n);
+    ad::Tape<float> t;
+    auto tape_state = rssm::initial_state(c, t, arena, w, n);
+    for (int step = 0; step < 3; ++step) {
+      MatX<float> e(c.embed, n), a(c.action_input(), n), noise(c.noise_size(), n);
+      init.fill_normal(e);
+      init.fill_normal(a);
+      rssm::draw_noise(c, noise, init);
+      const auto s = rssm::observe_step(c, t, arena, w, tape_state, t.constant(a), t.constant(e),
+                                        t.constant(MatX<float>::Zero(1, n)), noise);
+      tape_state = s.state;
+      rssm::observe(c, arena, w, state, a, e, noise, false, ws);
+      CHECK((state.deter - MatX<float>(t.value(s.state.deter))).cwiseAbs().maxCoeff() < 1e-5f);
+      CHECK((state.stoch - MatX<float>(t.value(s.state.stoch))).cwiseAbs().maxCoeff() < 1e-5f);
+    }
+    MatX<float> f(c.feature, n);
+    rssm::features(c, arena, w, state.deter, f, ws);
+    const MatX<float> f_tape = t.value(rssm::features(c, t, arena, w, tape_state.deter));
+    CHECK((f - f_tape).cwiseAbs().maxCoeff() < 1e-5f);
+  }
 }

@@ -57,6 +57,8 @@ struct Config {
   Index stoch_size() const { return latent == Latent::gaussian ? stoch : groups * classes; }
   /// Statistics per sample: (mean, raw std) for the Gaussian, logits for the categorical.
   Index stats_size() const { return latent == Latent::gaussian ? 2 * stoch : groups * classes; }
+  /// Random draws per sample of one posterior step: normals (Gaussian) or uniforms per group.
+  Index noise_size() const { return latent == Latent::gaussian ? stoch : groups; }
   Index feat_size() const { return deter + stoch_size(); }
   Index action_input() const { return action * interval; }
   Index depth_size() const { return depth.channels * depth.height * depth.width; }

@@ -23,24 +23,27 @@ struct Unroll {
 /// \param embeds  T embeddings [embed × B]
 /// \param actions a_{t−1} of every step [action_input × T·B] (constant)
 /// \param starts  [1 × T·B] (constant) episode-start flags
+/// \param noise   [noise_size × T·B] the posterior draws of every step
 template <Scalar S>
 Unroll unroll(const Config& cfg, autodiff::Tape<S>& t, nn::ParamArena<S>& arena,
               const Weights& w, const TapeState& initial, std::span<const autodiff::Var> embeds,
-              autodiff::Var actions, autodiff::Var starts, core::Rng& rng) {
+              autodiff::Var actions, autodiff::Var starts, ConstMatArg<S> noise) {
   namespace ad = autodiff;
   const Index steps = static_cast<Index>(embeds.size());
   WMLOCO_CHECK(steps > 0, "rssm unroll: no steps");
   const Index batch = t.cols(embeds[0]);
   WMLOCO_CHECK_SIZE(t.cols(actions), steps * batch, "rssm unroll: action columns");
   WMLOCO_CHECK_SIZE(t.cols(starts), steps * batch, "rssm unroll: start columns");
+  WMLOCO_CHECK_SIZE(noise.cols(), steps * batch, "rssm unroll: noise columns");
   Unroll u;
   u.steps.reserve(static_cast<std::size_t>(steps));
   TapeState state = initial;
   for (Index k = 0; k < steps; ++k) {
     const auto a = ad::slice_cols(t, actions, k * batch, batch);
     const auto s = ad::slice_cols(t, starts, k * batch, batch);
-    u.steps.push_back(observe_step(cfg, t, arena, w, state, a, embeds[static_cast<std::size_t>(k)],
-                                   s, rng));
+    u.steps.push_back(observe_step(cfg, t, arena, w, state, a,
+                                   embeds[static_cast<std::size_t>(k)], s,
+                                   noise.middleCols(k * batch, batch)));
     state = u.steps.back().state;
   }
   std::vector<ad::Var> h, z, prior, post;

@@ -13,6 +13,7 @@
 /// An episode start resets (h, z, a) of that sample to (tanh(h₀), 0, 0), h₀ learned.
 
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <wmloco/autodiff.hpp>
@@ -138,34 +139,54 @@ autodiff::Var categorical_probs(const Config& cfg, autodiff::Tape<S>& t, autodif
   return ad::reshape(t, probs, cfg.groups * cfg.classes, batch);
 }
 
-/// A sample of z from statistics: reparameterised (Gaussian) or straight-through one-hot
-/// (categorical). Noise comes from `rng` in column order, so the draw is reproducible.
-template <Scalar S>
-autodiff::Var sample(const Config& cfg, autodiff::Tape<S>& t, autodiff::Var stats,
-                     core::Rng& rng) {
-  namespace ad = autodiff;
-  const Index batch = t.cols(stats);
-  if (cfg.latent == Latent::gaussian) {
-    const auto mean = ad::slice_rows(t, stats, 0, cfg.stoch);
-    const auto std_dev = gaussian_std(cfg, t, ad::slice_rows(t, stats, cfg.stoch, cfg.stoch));
-    MatX<S> noise(cfg.stoch, batch);
+/// Draws the noise of posterior samples: standard normals (Gaussian latent) or uniforms in
+/// [0, 1) (categorical latent), in column order. \param noise [noise_size × B], written
+template <class M>
+void draw_noise(const Config& cfg, M&& noise, core::Rng& rng) {
+  using S = typename std::decay_t<M>::Scalar;
+  WMLOCO_CHECK_SIZE(noise.rows(), cfg.noise_size(), "rssm draw_noise: rows");
+  if (cfg.latent == Latent::gaussian)
     rng.fill_normal(noise);
-    return ad::add(t, mean, ad::mul(t, std_dev, t.constant(noise)));
-  }
-  const auto probs = categorical_probs(cfg, t, stats);
-  const auto p = t.value(probs);
-  MatX<S> onehot = MatX<S>::Zero(p.rows(), batch);
-  for (Index b = 0; b < batch; ++b)
+  else
+    rng.fill_uniform(noise, S(0), S(1));
+}
+
+/// Inverse-CDF one-hot draws: for each group the first class whose cumulative probability
+/// exceeds the uniform draw. \param probs [groups·classes × B] \param uniform [groups × B]
+template <Scalar S, class P, class U, class O>
+void one_hot(const Config& cfg, const P& probs, const U& uniform, O&& out) {
+  out.setZero();
+  for (Index b = 0; b < probs.cols(); ++b)
     for (Index g = 0; g < cfg.groups; ++g) {
-      const S u = rng.uniform<S>();
       S acc = 0;
       Index k = 0;
       for (; k + 1 < cfg.classes; ++k) {
-        acc += p(g * cfg.classes + k, b);
-        if (u < acc) break;
+        acc += probs(g * cfg.classes + k, b);
+        if (uniform(g, b) < acc) break;
       }
-      onehot(g * cfg.classes + k, b) = 1;
+      out(g * cfg.classes + k, b) = 1;
     }
+}
+
+/// A sample of z from statistics and explicit noise [noise_size × B]: standard normal draws
+/// for the Gaussian (z = μ + σ ⊙ ε), uniform [0, 1) draws per group for the categorical
+/// (inverse-CDF one-hot, straight-through). The noise is an input so that the update replays
+/// exactly the latents the policy saw during collection.
+template <Scalar S>
+autodiff::Var sample(const Config& cfg, autodiff::Tape<S>& t, autodiff::Var stats,
+                     ConstMatArg<S> noise) {
+  namespace ad = autodiff;
+  const Index batch = t.cols(stats);
+  WMLOCO_CHECK_SIZE(noise.rows(), cfg.noise_size(), "rssm sample: noise rows");
+  WMLOCO_CHECK_SIZE(noise.cols(), batch, "rssm sample: noise cols");
+  if (cfg.latent == Latent::gaussian) {
+    const auto mean = ad::slice_rows(t, stats, 0, cfg.stoch);
+    const auto std_dev = gaussian_std(cfg, t, ad::slice_rows(t, stats, cfg.stoch, cfg.stoch));
+    return ad::add(t, mean, ad::mul(t, std_dev, t.constant(noise)));
+  }
+  const auto probs = categorical_probs(cfg, t, stats);
+  MatX<S> onehot(t.rows(probs), batch);
+  one_hot<S>(cfg, t.value(probs), noise, onehot);
   return ad::add(t, t.constant(onehot), ad::sub(t, probs, ad::stop_gradient(t, probs)));
 }
 
@@ -192,10 +213,11 @@ autodiff::Var kl_divergence(const Config& cfg, autodiff::Tape<S>& t, autodiff::V
 /// \param action a_{t−1} [action_input × B] (constant)
 /// \param embed  e_t [embed × B]
 /// \param start  [1 × B] constant, 1 where step t starts an episode (resets h, z, a first)
+/// \param noise  [noise_size × B] the draws of the posterior sample (see `sample`)
 template <Scalar S>
 TapeStep observe_step(const Config& cfg, autodiff::Tape<S>& t, nn::ParamArena<S>& arena,
                       const Weights& w, const TapeState& prev, autodiff::Var action,
-                      autodiff::Var embed, autodiff::Var start, core::Rng& rng) {
+                      autodiff::Var embed, autodiff::Var start, ConstMatArg<S> noise) {
   namespace ad = autodiff;
   WMLOCO_CHECK_SIZE(t.rows(embed), cfg.embed, "rssm observe_step: embedding rows");
   WMLOCO_CHECK_SIZE(t.rows(action), cfg.action_input(), "rssm observe_step: action rows");
@@ -211,7 +233,7 @@ TapeStep observe_step(const Config& cfg, autodiff::Tape<S>& t, nn::ParamArena<S>
   const auto h = nn::forward(t, arena, w.gru, x, h_prev);
   const auto prior = nn::forward(t, arena, w.prior, h);
   const auto posterior = nn::forward(t, arena, w.posterior, ad::concat_rows(t, {h, embed}));
-  const auto z = sample(cfg, t, posterior, rng);
+  const auto z = sample(cfg, t, posterior, noise);
   WMLOCO_CHECK_SIZE(t.cols(z), batch, "rssm observe_step: batch");
   return {{h, z}, prior, posterior};
 }
