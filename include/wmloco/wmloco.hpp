@@ -7,3 +7,4 @@
 #include <wmloco/terrain.hpp>
 #include <wmloco/sensors.hpp>
 #include <wmloco/rewards.hpp>
+#include <wmloco/sim.hpp>

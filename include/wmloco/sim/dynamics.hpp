@@ -138,8 +138,8 @@ inline void crba_from_kinematics(const Model& model, Data& data) {
     data.composite[static_cast<std::size_t>(i)] = data.body_inertia[static_cast<std::size_t>(i)];
   for (int i = nb - 1; i > 0; --i) {
     const int parent = model.bodies[static_cast<std::size_t>(i)].parent;
-    if (parent >= 0)
-      data.composite[static_cast<std::size_t>(parent)].add(data.composite[static_cast<std::size_t>(i)]);
+    const auto ui = static_cast<std::size_t>(i);
+    if (parent >= 0) data.composite[static_cast<std::size_t>(parent)].add(data.composite[ui]);
   }
   auto& h = data.mass_matrix;
   for (int i = 0; i < nb; ++i) {
@@ -147,7 +147,8 @@ inline void crba_from_kinematics(const Model& model, Data& data) {
     const int n = joint_dofs(b);
     for (int k = 0; k < n; ++k) {
       const int col = b.v_index + k;
-      const Vec6 f = data.composite[static_cast<std::size_t>(i)].apply(data.motion_subspace.col(col));
+      const Vec6 f =
+          data.composite[static_cast<std::size_t>(i)].apply(data.motion_subspace.col(col));
       for (int j = i; j >= 0; j = model.bodies[static_cast<std::size_t>(j)].parent) {
         const Body& bj = model.bodies[static_cast<std::size_t>(j)];
         for (int l = 0; l < joint_dofs(bj); ++l) {

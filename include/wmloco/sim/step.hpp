@@ -59,7 +59,9 @@ inline void tangent_basis(const Vec3d& n, Vec3d& t1, Vec3d& t2) {
 enum RowKind { normal_row = 0, tangent_row = 1, limit_row = 2, dry_friction_row = 3 };
 
 // the separating-velocity target of a unilateral row with signed gap s
-inline double gap_target(double s, double erp, double dt) { return s > 0 ? -s / dt : -erp * s / dt; }
+inline double gap_target(double s, double erp, double dt) {
+  return s > 0 ? -s / dt : -erp * s / dt;
+}
 
 inline void add_row(Data& data, int kind, int owner, double target, double bound) {
   const auto r = static_cast<std::size_t>(data.row_count);

@@ -1,0 +1,271 @@
+#pragma once
+/// \file `sim::ReferenceSim`: N envs of one floating-base robot on the reference stepper,
+/// satisfying `env::RobotSim`. Envs run in parallel on a `core::ThreadPool`; each env touches
+/// only its own `Model` copy and `Data`, so results are bit-identical for any thread count.
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <wmloco/core/check.hpp>
+#include <wmloco/core/geometry.hpp>
+#include <wmloco/core/thread_pool.hpp>
+#include <wmloco/env/concepts.hpp>
+#include <wmloco/sim/g1.hpp>
+#include <wmloco/sim/model.hpp>
+#include <wmloco/sim/pd.hpp>
+#include <wmloco/sim/step.hpp>
+
+namespace wmloco::sim {
+
+/// Batch settings.
+struct ReferenceSimConfig {
+  Index num_envs = 1;   ///< N
+  int decimation = 4;   ///< physics steps per control step (dt 0.005 → 50 Hz)
+  int threads = 1;      ///< worker threads including the caller
+};
+
+class ReferenceSim {
+ public:
+  /// Friction, added base mass and pushes are all supported.
+  static constexpr env::SimCapabilities capabilities{true, true, true};
+
+  /// \param model robot with a free joint on body 0 and one motor per controlled hinge
+  /// \param kp, kd PD gains per actuator
+  ReferenceSim(const Model& model, const VecX<double>& kp, const VecX<double>& kd,
+               const ReferenceSimConfig& cfg = {})
+      : cfg_(cfg), pool_(cfg.threads), kp_(kp), kd_(kd) {
+    WMLOCO_REQUIRE(cfg.num_envs >= 1, "ReferenceSimConfig.num_envs must be >= 1, got ",
+                   cfg.num_envs);
+    WMLOCO_REQUIRE(cfg.decimation >= 1, "ReferenceSimConfig.decimation must be >= 1, got ",
+                   cfg.decimation);
+    WMLOCO_REQUIRE(model.floating(), "ReferenceSim: model '", model.name,
+                   "' needs a free joint on body 0");
+    const auto nj = static_cast<Index>(model.actuators.size());
+    WMLOCO_REQUIRE(kp.size() == nj && kd.size() == nj, "ReferenceSim: kp/kd need ", nj,
+                   " entries, got ", kp.size(), "/", kd.size());
+    for (const auto& a : model.actuators) joint_names_.push_back(
+        model.bodies[static_cast<std::size_t>(a.body)].joint_name);
+    for (const auto& b : model.bodies) body_names_.push_back(b.name);
+    base_mass_ = model.bodies[0].inertia.mass;
+    const auto n = static_cast<std::size_t>(cfg.num_envs);
+    models_.assign(n, model);
+    datas_.reserve(n);
+    for (std::size_t e = 0; e < n; ++e) datas_.emplace_back(model);
+    friction_.assign(n, 1.0);
+    friction_set_.assign(n, 0);
+    blown_.assign(n, 0);
+    const Index nb = model.body_count(), ne = cfg.num_envs;
+    base_pos_ = MatX<double>::Zero(3, ne);
+    base_quat_ = MatX<double>::Zero(4, ne);
+    lin_world_ = MatX<double>::Zero(3, ne);
+    ang_world_ = MatX<double>::Zero(3, ne);
+    lin_base_ = MatX<double>::Zero(3, ne);
+    ang_base_ = MatX<double>::Zero(3, ne);
+    joint_pos_ = MatX<double>::Zero(nj, ne);
+    joint_vel_ = MatX<double>::Zero(nj, ne);
+    joint_torque_ = MatX<double>::Zero(nj, ne);
+    body_pos_ = MatX<double>::Zero(3 * nb, ne);
+    body_quat_ = MatX<double>::Zero(4 * nb, ne);
+    contact_ = MatX<double>::Zero(3 * nb, ne);
+    time_ = VecX<double>::Zero(ne);
+    applied_ = MatX<double>::Zero(nj, ne);
+    for (Index e = 0; e < ne; ++e) publish(e);
+  }
+
+  /// The G1 with its training gains (scaled by `G1Config::gain_scale`).
+  explicit ReferenceSim(const G1& g1, const ReferenceSimConfig& cfg = {})
+      : ReferenceSim(g1.model, g1.kp, g1.kd, cfg) {}
+
+  Index num_envs() const { return cfg_.num_envs; }
+  Index num_joints() const { return static_cast<Index>(joint_names_.size()); }
+  double physics_dt() const { return models_[0].dt; }
+  int decimation() const { return cfg_.decimation; }
+  std::span<const std::string> joint_names() const { return joint_names_; }
+  std::span<const std::string> body_names() const { return body_names_; }
+
+  /// Replaces the terrain. \param boxes world boxes \param friction Coulomb μ ≥ 0, used by
+  /// every env that has no `set_friction` override
+  void load_terrain(std::span<const core::Aabb<double>> boxes, double friction) {
+    WMLOCO_REQUIRE(friction >= 0 && std::isfinite(friction),
+                   "ReferenceSim::load_terrain: friction must be finite and >= 0, got ",
+                   friction);
+    terrain_.boxes.assign(boxes.begin(), boxes.end());
+    terrain_.friction = friction;
+  }
+
+  /// Resets the listed envs (see `env::RobotSim`).
+  void reset(std::span<const Index> envs, const ConstMatRef<double>& base_pose,
+             const ConstMatRef<double>& joint_pos) {
+    const auto k = static_cast<Index>(envs.size());
+    WMLOCO_REQUIRE(base_pose.rows() == 7 && base_pose.cols() == k,
+                   "ReferenceSim::reset: base_pose must be 7 x ", k, ", got ", base_pose.rows(),
+                   " x ", base_pose.cols());
+    WMLOCO_REQUIRE(joint_pos.rows() == num_joints() && joint_pos.cols() == k,
+                   "ReferenceSim::reset: joint_pos must be ", num_joints(), " x ", k, ", got ",
+                   joint_pos.rows(), " x ", joint_pos.cols());
+    WMLOCO_REQUIRE(base_pose.allFinite() && joint_pos.allFinite(),
+                   "ReferenceSim::reset: non-finite pose");
+    for (Index i = 0; i < k; ++i) {
+      const Index e = envs[static_cast<std::size_t>(i)];
+      WMLOCO_REQUIRE(e >= 0 && e < num_envs(), "ReferenceSim::reset: env ", e, " out of range");
+      const auto ue = static_cast<std::size_t>(e);
+      const Model& m = models_[ue];
+      Data& d = datas_[ue];
+      d.q = m.q0;
+      d.q.head<3>() = base_pose.col(i).head<3>();
+      const Vec4<double> quat = base_pose.col(i).tail<4>();
+      WMLOCO_REQUIRE(quat.norm() > 1e-9, "ReferenceSim::reset: zero quaternion for env ", e);
+      d.q.segment<4>(3) = quat.normalized();
+      for (Index j = 0; j < num_joints(); ++j)
+        d.q[m.bodies[static_cast<std::size_t>(m.actuators[static_cast<std::size_t>(j)].body)]
+                .q_index] = joint_pos(j, i);
+      d.v.setZero();
+      d.time = 0;
+      for (auto& f : d.contact_force) f.setZero();
+      applied_.col(e).setZero();
+      contact_.col(e).setZero();
+      blown_[ue] = 0;
+      publish(e);
+    }
+  }
+
+  /// One control step of every env that has not blown up (see `env::RobotSim`).
+  void step(const ConstMatRef<double>& targets) {
+    WMLOCO_REQUIRE(targets.rows() == num_joints() && targets.cols() == num_envs(),
+                   "ReferenceSim::step: targets must be ", num_joints(), " x ", num_envs(),
+                   ", got ", targets.rows(), " x ", targets.cols());
+    if (!targets.allFinite()) {
+      for (Index e = 0; e < targets.cols(); ++e)
+        for (Index j = 0; j < targets.rows(); ++j)
+          WMLOCO_REQUIRE(std::isfinite(targets(j, e)), "ReferenceSim::step: target of joint '",
+                         joint_names_[static_cast<std::size_t>(j)], "' in env ", e, " is ",
+                         targets(j, e));
+    }
+    pool_.parallel_for(num_envs(), [&](Index begin, Index end, int) {
+      for (Index e = begin; e < end; ++e) step_env(e, targets.col(e));
+    });
+  }
+
+  /// Overrides the terrain's Coulomb coefficient for env `env`.
+  void set_friction(Index env, double mu) {
+    check_env(env, "set_friction");
+    WMLOCO_REQUIRE(mu >= 0 && std::isfinite(mu), "ReferenceSim::set_friction: mu = ", mu);
+    friction_[static_cast<std::size_t>(env)] = mu;
+    friction_set_[static_cast<std::size_t>(env)] = 1;
+  }
+  /// Adds `kg` at the base's centre of mass of env `env` (replaces any earlier addition).
+  void set_added_base_mass(Index env, double kg) {
+    check_env(env, "set_added_base_mass");
+    WMLOCO_REQUIRE(base_mass_ + kg > 0 && std::isfinite(kg),
+                   "ReferenceSim::set_added_base_mass: base mass would be ", base_mass_ + kg);
+    models_[static_cast<std::size_t>(env)].bodies[0].inertia.mass = base_mass_ + kg;
+  }
+  /// Changes env `env`'s base linear velocity by `dv` (world frame) [m/s].
+  void push(Index env, const Vec3<double>& dv) {
+    check_env(env, "push");
+    WMLOCO_REQUIRE(dv.allFinite(), "ReferenceSim::push: non-finite velocity change");
+    const auto ue = static_cast<std::size_t>(env);
+    Data& d = datas_[ue];
+    const Quatd rot(d.q[3], d.q[4], d.q[5], d.q[6]);
+    d.v.segment<3>(3) += rot.normalized().conjugate() * dv;
+    publish(env);
+  }
+
+  const MatX<double>& base_position() const { return base_pos_; }
+  const MatX<double>& base_orientation() const { return base_quat_; }
+  const MatX<double>& base_lin_vel_world() const { return lin_world_; }
+  const MatX<double>& base_ang_vel_world() const { return ang_world_; }
+  const MatX<double>& base_lin_vel_base() const { return lin_base_; }
+  const MatX<double>& base_ang_vel_base() const { return ang_base_; }
+  const MatX<double>& joint_pos() const { return joint_pos_; }
+  const MatX<double>& joint_vel() const { return joint_vel_; }
+  const MatX<double>& joint_torque() const { return joint_torque_; }
+  const MatX<double>& body_positions() const { return body_pos_; }
+  const MatX<double>& body_orientations() const { return body_quat_; }
+  const MatX<double>& contact_forces() const { return contact_; }
+  const VecX<double>& time() const { return time_; }
+  std::span<const std::uint8_t> blown_up() const { return blown_; }
+
+  /// The physics state of one env (for tests and tools).
+  const Data& data(Index env) const { return datas_[static_cast<std::size_t>(env)]; }
+  /// The model of one env (its base mass may carry a randomised addition).
+  const Model& model(Index env) const { return models_[static_cast<std::size_t>(env)]; }
+
+ private:
+  ReferenceSimConfig cfg_;
+  core::ThreadPool pool_;
+  VecX<double> kp_, kd_;
+  std::vector<std::string> joint_names_, body_names_;
+  double base_mass_ = 0;
+  std::vector<Model> models_;
+  std::vector<Data> datas_;
+  std::vector<double> friction_;
+  std::vector<std::uint8_t> friction_set_, blown_;
+  BoxTerrain terrain_;
+  MatX<double> base_pos_, base_quat_, lin_world_, ang_world_, lin_base_, ang_base_;
+  MatX<double> joint_pos_, joint_vel_, joint_torque_, body_pos_, body_quat_, contact_;
+  MatX<double> applied_;
+  VecX<double> time_;
+
+  void check_env(Index env, const char* what) const {
+    WMLOCO_REQUIRE(env >= 0 && env < num_envs(), "ReferenceSim::", what, ": env ", env,
+                   " out of range [0, ", num_envs(), ")");
+  }
+
+  void step_env(Index e, const ConstVecRef<double>& targets) {
+    const auto ue = static_cast<std::size_t>(e);
+    if (blown_[ue]) return;
+    const Model& m = models_[ue];
+    Data& d = datas_[ue];
+    const double mu = friction_set_[ue] ? friction_[ue] : terrain_.friction;
+    auto contact = contact_.col(e);
+    contact.setZero();
+    for (int s = 0; s < cfg_.decimation; ++s) {
+      apply_pd(m, d, kp_, kd_, targets, applied_.col(e));
+      if (sim::step(m, d, terrain_, mu) != StepStatus::ok) {
+        blown_[ue] = 1;
+        break;
+      }
+      for (int b = 0; b < m.body_count(); ++b)
+        contact.segment<3>(3 * b) += d.contact_force[static_cast<std::size_t>(b)];
+    }
+    contact /= cfg_.decimation;
+    publish(e);
+  }
+
+  // copies one env's state into the read-back matrices
+  void publish(Index e) {
+    const auto ue = static_cast<std::size_t>(e);
+    const Model& m = models_[ue];
+    Data& d = datas_[ue];
+    if (blown_[ue]) return;  // keep the last good read-back
+    forward_kinematics(m, d, d.q, d.v);
+    const Mat3d& r = d.body_rotation[0];
+    base_pos_.col(e) = d.q.head<3>();
+    base_quat_.col(e) = d.q.segment<4>(3);
+    ang_base_.col(e) = d.v.head<3>();
+    lin_base_.col(e) = d.v.segment<3>(3);
+    ang_world_.col(e) = r * d.v.head<3>();
+    lin_world_.col(e) = r * d.v.segment<3>(3);
+    for (Index j = 0; j < num_joints(); ++j) {
+      const Body& b =
+          m.bodies[static_cast<std::size_t>(m.actuators[static_cast<std::size_t>(j)].body)];
+      joint_pos_(j, e) = d.q[b.q_index];
+      joint_vel_(j, e) = d.v[b.v_index];
+    }
+    joint_torque_.col(e) = applied_.col(e);
+    for (int b = 0; b < m.body_count(); ++b) {
+      const auto ub = static_cast<std::size_t>(b);
+      body_pos_.col(e).segment<3>(3 * b) = d.body_position[ub];
+      const Quatd q(d.body_rotation[ub]);
+      body_quat_.col(e).segment<4>(4 * b) << q.w(), q.x(), q.y(), q.z();
+    }
+    time_[e] = d.time;
+  }
+};
+
+static_assert(env::RobotSim<ReferenceSim>);
+
+}  // namespace wmloco::sim
