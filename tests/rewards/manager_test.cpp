@@ -96,7 +96,7 @@ TEST_CASE("total = sum of w * r * dt over the present terms", "[rewards][manager
   }
 }
 
-TEST_CASE("absent rows are not evaluated; zero rows are logged but add nothing",
+TEST_CASE("absent rows are not evaluated, zero rows are logged but add nothing",
           "[rewards][manager]") {
   const Index n = 3;
   auto in = busy_inputs(n);

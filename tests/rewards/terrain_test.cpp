@@ -110,7 +110,7 @@ TEST_CASE("tread: an expired window closes after tau frames and re-arms only aft
   CHECK(f.st().foot == 1);
 }
 
-TEST_CASE("tread: a short window completes sooner; contact must be consecutive",
+TEST_CASE("tread: a short window completes sooner, and contact must be consecutive",
           "[rewards][tread]") {
   TreadFixture f;
   f.in.command(0, 0) = 5.0;  // τ = 5, 0.3·τ = 1.5: two held frames
