@@ -18,7 +18,8 @@ TEST_CASE("orthogonal init gives orthonormal columns or rows times the gain", "[
   for (const auto& [r, c] : {std::pair<Index, Index>{7, 4}, {4, 7}, {5, 5}}) {
     MatX<double> w(r, c);
     nn::orthogonal(w, rng, 2.0);
-    const MatX<double> gram = r >= c ? MatX<double>(w.transpose() * w) : MatX<double>(w * w.transpose());
+    const MatX<double> gram =
+        r >= c ? MatX<double>(w.transpose() * w) : MatX<double>(w * w.transpose());
     const Index k = std::min(r, c);
     CHECK((gram - 4.0 * MatX<double>::Identity(k, k)).cwiseAbs().maxCoeff() < 1e-12);
   }

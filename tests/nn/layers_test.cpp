@@ -32,7 +32,8 @@ void require_ok(const ad::GradCheck& r) {
 // makes the weights less regular than the initialisers (e.g. LayerNorm's γ = 1, β = 0)
 template <Scalar S>
 void perturb(nn::ParamArena<S>& arena, core::Rng& rng, double scale = 0.3) {
-  for (Index i = 0; i < arena.size(); ++i) arena.values()(i) += static_cast<S>(scale * rng.normal());
+  for (Index i = 0; i < arena.size(); ++i)
+    arena.values()(i) += static_cast<S>(scale * rng.normal());
 }
 }  // namespace
 
