@@ -132,6 +132,8 @@ TEST_CASE("episode sums accumulate per env and reset with the mask", "[rewards][
   CHECK(m.episode_sums().colwise().sum().isApprox(sum, 1e-12));
   const int alive = m.row_of("alive");
   CHECK(m.episode_sums()(alive, 2) == Approx(6 * 0.5 * in.dt));
+  CHECK(m.episode_sum(alive, 2) == Approx(6 * 0.5 * in.dt));
+  CHECK(m.raw_episode_sums()(alive, 2) == Approx(6 * in.dt));
   // odd envs walk at 0.5 m/s: τ = 15, so 6 frames on R_1 complete it; even envs stand: τ = 50
   const auto& tread = m.term<StairTreadSequence<double>>();
   CHECK(tread.state[0].k == 0);

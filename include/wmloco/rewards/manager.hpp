@@ -66,7 +66,6 @@ class RewardManager {
     }
     const auto active = static_cast<Index>(names_.size());
     values_ = RowMatrix::Zero(active, envs_);
-    episode_sums_ = RowMatrix::Zero(active, envs_);
     raw_episode_sums_ = RowMatrix::Zero(active, envs_);
     for_each_term([&](auto& term) {
       if constexpr (StatefulRewardTerm<std::decay_t<decltype(term)>, S>) term.resize(envs_);
@@ -103,7 +102,6 @@ class RewardManager {
     });
     for (Index j = 0; j < envs_; ++j)
       if (mask[j]) {
-        episode_sums_.col(j).setZero();
         raw_episode_sums_.col(j).setZero();
       }
   }
@@ -122,7 +120,17 @@ class RewardManager {
   /// [T × N] each present term's raw value r_i of the last step.
   const RowMatrix& values() const { return values_; }
   /// [T × N] Σ over the episode of w_i·r_i (·Δt): what the task logs per term at episode end.
-  const RowMatrix& episode_sums() const { return episode_sums_; }
+  /// Formed from the raw sums on demand (weights are constant), so it allocates: call it for
+  /// logging, not every step.
+  RowMatrix episode_sums() const {
+    return Eigen::Map<const VecX<S>>(weights_.data(), static_cast<Index>(weights_.size()))
+               .asDiagonal() *
+           raw_episode_sums_;
+  }
+  /// Σ over the episode of w·r (·Δt) of the term in `row` for env j (no allocation).
+  S episode_sum(int row, Index j) const {
+    return weights_[static_cast<std::size_t>(row)] * raw_episode_sums_(row, j);
+  }
   /// [T × N] Σ over the episode of r_i (·Δt), unweighted: the signal of weight-0 rows.
   const RowMatrix& raw_episode_sums() const { return raw_episode_sums_; }
 
@@ -155,16 +163,22 @@ class RewardManager {
     static_assert(RewardTerm<std::decay_t<decltype(term)>, S>);
     auto row = values_.row(slot);
     term.evaluate(in, row);
-    // one vectorised pass; the env is looked up only on failure
+    // the guard runs first, so a throw leaves the total and the sums of earlier terms only;
+    // one vectorised pass, the env is looked up only on failure
+    const S* v = row.data();
     if (cfg_.check_finite && !row.allFinite()) {
       for (Index j = 0; j < envs_; ++j)
-        WMLOCO_REQUIRE(std::isfinite(row[j]), "reward term '", term.name,
-                       "' is not finite (", row[j], ") for env ", j);
+        WMLOCO_REQUIRE(std::isfinite(v[j]), "reward term '", term.name, "' is not finite (",
+                       v[j], ") for env ", j);
     }
+    // the total and the episode sums in one pass
     const S w = weights_[static_cast<std::size_t>(slot)] * scale;
-    total += w * row;
-    episode_sums_.row(slot) += w * row;
-    raw_episode_sums_.row(slot) += scale * row;
+    S* t = total.data();
+    S* sums = raw_episode_sums_.row(slot).data();
+    for (Index j = 0; j < envs_; ++j) {
+      t[j] += w * v[j];
+      sums[j] += scale * v[j];
+    }
   }
 
   ManagerConfig cfg_;
@@ -174,7 +188,6 @@ class RewardManager {
   std::vector<std::string_view> names_;
   std::vector<S> weights_;
   RowMatrix values_;
-  RowMatrix episode_sums_;
   RowMatrix raw_episode_sums_;
 };
 
