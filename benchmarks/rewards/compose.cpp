@@ -2,8 +2,10 @@
 // Stones schedules through the RewardManager, and six of the simplest terms through the manager
 // against the same arithmetic fused by hand into one loop over envs (the anchor, same run).
 // Figures are per env-step; the goal is a negligible share of an env step (≪ 1 µs per env).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <string>
 
 #include "support/bench.hpp"
@@ -112,6 +114,25 @@ void fused_simple(const rewards::StepInputs<S>& in, RowVecX<S>& total) {
   }
 }
 
+// best-of-7 thread CPU time per call: less sensitive than wall time to other processes on a
+// shared machine (printed next to the wall-clock figures, not as a JSON comparison)
+template <class Fn>
+double cpu_seconds_per_call(Fn&& fn, int calls = 50) {
+  const auto now = [] {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+  };
+  fn();
+  double best = 1e30;
+  for (int r = 0; r < 7; ++r) {
+    const double t0 = now();
+    for (int i = 0; i < calls; ++i) fn();
+    best = std::min(best, (now() - t0) / calls);
+  }
+  return best;
+}
+
 }  // namespace
 
 int main() {
@@ -136,6 +157,16 @@ int main() {
   const double per = 1e9 / double(envs);
   bench::report("rewards_compose", "6 simplest terms, N=4096", t_small * per, t_anchor * per,
                 "fused_loop_6_terms", "ns/env-step");
+  const double c_anchor = cpu_seconds_per_call([&] {
+    fused_simple(in, anchor);
+    bench::keep(anchor);
+  });
+  const double c_small = cpu_seconds_per_call([&] {
+    small.compute(in, total);
+    bench::keep(total);
+  });
+  std::printf("cpu time: fused 6 terms %.2f ns/env-step, manager 6 terms %.2f ns/env-step\n",
+              c_anchor * per, c_small * per);
 
   for (const char* label : {"stairs", "stones"}) {
     const auto schedule = rewards::builtin_schedule(label);
@@ -155,7 +186,12 @@ int main() {
     });
     bench::report("rewards_compose", std::string(label) + " without finite guard, N=4096",
                   tu * per, t_anchor * per, "fused_loop_6_terms", "ns/env-step");
-    std::printf("%s: %.3g env-steps/s through the whole schedule\n", label, 1.0 / (t / envs));
+    const double c = cpu_seconds_per_call([&] {
+      m.compute(in, total);
+      bench::keep(total);
+    });
+    std::printf("%s: %.3g env-steps/s through the whole schedule (wall); cpu time %.2f "
+                "ns/env-step\n", label, 1.0 / (t / envs), c * per);
   }
   return 0;
 }
