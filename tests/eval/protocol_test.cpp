@@ -1,0 +1,211 @@
+#include <catch2/catch.hpp>
+
+#include <string>
+#include <vector>
+
+#include <wmloco/eval/runner.hpp>
+
+#include "eval/fake_env.hpp"
+
+using namespace wmloco;
+using namespace wmloco::eval;
+using env::Termination;
+using test::FakeEnv;
+using test::Script;
+using test::walk;
+using test::ZeroPolicy;
+
+namespace {
+
+ProtocolConfig one_episode() {
+  ProtocolConfig c;
+  c.episodes = 1;
+  c.smoke = true;
+  return c;
+}
+
+EpisodeRecord run_one(const Script& s, const ProtocolConfig& cfg = one_episode()) {
+  FakeEnv e({{s}});
+  ZeroPolicy p;
+  const auto r = run_protocol(cfg, e, p);
+  REQUIRE(r.size() == 1);
+  return r[0];
+}
+
+int steps_at(double t) { return int(t / FakeEnv::dt + 0.5); }
+
+// approaches the goal at 0.2 m/s and reaches it at t_cross; the env ends it there as a success
+Script cross_at(double t_cross) {
+  return {steps_at(t_cross), Termination::goal_reached, [t_cross](int, StepSample& s) {
+            s.goal_distance = 0.2 * (s.episode_time - t_cross);
+            s.base_x = 10 + s.goal_distance;
+          }};
+}
+
+// walks at `speed` (0.5 m/s: the goal 10 m ahead at 20 s); `points` illegal foot points at
+// step `illegal_step`
+Script illegal_then(int illegal_step, double points, int steps, Termination end,
+                    double speed = 0.5) {
+  return {steps, end, [=](int k, StepSample& s) {
+            s.base_x = speed * s.episode_time;
+            s.goal_distance = s.base_x - 10;
+            if (k == illegal_step) s.illegal_foot_points = points;
+          }};
+}
+
+}  // namespace
+
+TEST_CASE("crossing the goal line at 44.9 s is a success, at 45.1 s a failure", "[eval]") {
+  const EpisodeRecord early = run_one(cross_at(44.9));
+  CHECK(early.outcome == Outcome::success);
+  CHECK(early.crossing_time_s == Approx(44.9));
+  CHECK(run_one(cross_at(45.0)).outcome == Outcome::success);
+
+  // the env runs longer than the protocol: the protocol's own limit cuts the episode at 45 s
+  const EpisodeRecord late = run_one(cross_at(45.1));
+  CHECK(late.outcome == Outcome::slow);  // it was still progressing
+  CHECK(late.end_reason == Termination::time_out);
+  CHECK(late.end_time_s == Approx(45.0));
+  CHECK(std::isnan(late.crossing_time_s));
+
+  ProtocolConfig longer = one_episode();
+  longer.time_limit_s = 46;
+  CHECK(run_one(cross_at(45.1), longer).outcome == Outcome::success);
+}
+
+TEST_CASE("a fall, the env's stuck termination and blow-ups are classified", "[eval]") {
+  const EpisodeRecord fall = run_one(walk(300, Termination::fall, 0.5));
+  CHECK(fall.outcome == Outcome::fall);
+  CHECK(fall.end_reason == Termination::fall);
+  CHECK(fall.end_time_s == Approx(6.0));
+  CHECK(fall.progress_m == Approx(0.5 * (6.0 - FakeEnv::dt)));
+  CHECK(run_one(walk(500, Termination::stuck, 0.0)).outcome == Outcome::stuck);
+  CHECK(run_one(walk(40, Termination::blow_up, 0.5)).outcome == Outcome::blow_up);
+}
+
+TEST_CASE("a time-out without progress is stuck, with progress slow", "[eval]") {
+  const int limit = steps_at(45);
+  CHECK(run_one(walk(limit, Termination::time_out, 0.0)).outcome == Outcome::stuck);
+  CHECK(run_one(walk(limit, Termination::time_out, 0.1)).outcome == Outcome::slow);
+
+  // progress for the first 10 s, then standing for 35 s: no progress in the last 5 s
+  const Script stops{limit, Termination::time_out, [](int, StepSample& s) {
+                       s.base_x = 0.5 * std::min(s.episode_time, 10.0);
+                       s.goal_distance = s.base_x - 10;
+                     }};
+  CHECK(run_one(stops).outcome == Outcome::stuck);
+
+  // stops 3 s before the limit: the last window still holds progress
+  const Script late_stop{limit, Termination::time_out, [](int, StepSample& s) {
+                           s.base_x = 0.2 * std::min(s.episode_time, 42.0);
+                           s.goal_distance = s.base_x - 10;
+                         }};
+  CHECK(run_one(late_stop).outcome == Outcome::slow);
+}
+
+TEST_CASE("an illegal foothold precedes other failures but not success", "[eval]") {
+  const EpisodeRecord r = run_one(illegal_then(99, 3, 200, Termination::fall));
+  CHECK(r.outcome == Outcome::illegal_foothold);
+  CHECK(r.end_reason == Termination::fall);
+  CHECK(r.first_illegal_time_s == Approx(2.0));
+  CHECK(r.illegal_steps == 1);
+
+  CHECK(run_one(illegal_then(99, 3, steps_at(45), Termination::time_out, 0.1)).outcome ==
+        Outcome::illegal_foothold);
+  CHECK(run_one(illegal_then(99, 3, 200, Termination::illegal_foothold)).outcome ==
+        Outcome::illegal_foothold);
+
+  const EpisodeRecord ok = run_one(illegal_then(99, 3, steps_at(20), Termination::goal_reached));
+  CHECK(ok.outcome == Outcome::success);
+  CHECK(ok.illegal_steps == 1);
+
+  ProtocolConfig off = one_episode();
+  off.detect_illegal_foothold = false;
+  CHECK(run_one(illegal_then(99, 3, 200, Termination::fall), off).outcome == Outcome::fall);
+  ProtocolConfig strict = one_episode();
+  strict.illegal_min_points = 4;
+  CHECK(run_one(illegal_then(99, 3, 200, Termination::fall), strict).outcome == Outcome::fall);
+}
+
+TEST_CASE("the protocol needs at least 50 episodes unless smoke is set", "[eval]") {
+  FakeEnv e({{walk(10, Termination::fall, 0.5)}, {walk(20, Termination::fall, 0.5)}});
+  ZeroPolicy p;
+  ProtocolConfig c;
+  c.episodes = 49;
+  CHECK_THROWS_WITH(run_protocol(c, e, p), Catch::Contains("episodes >= 50"));
+  c.smoke = true;
+  CHECK(run_protocol(c, e, p).size() == 49);
+  c.smoke = false;
+  c.episodes = 50;
+  CHECK(run_protocol(c, e, p).size() == 50);
+  CHECK_THROWS_WITH(validate(ProtocolConfig{.time_limit_s = 0}), Catch::Contains("time_limit_s"));
+  CHECK_THROWS_WITH(validate(ProtocolConfig{.stuck_window_s = -1}),
+                    Catch::Contains("stuck_window_s"));
+}
+
+TEST_CASE("an env whose time limit is shorter than 45 s is rejected", "[eval]") {
+  FakeEnv e({{walk(steps_at(20), Termination::time_out, 0.1)}});
+  ZeroPolicy p;
+  CHECK_THROWS_WITH(run_protocol(one_episode(), e, p),
+                    Catch::Contains("before the protocol's time_limit_s"));
+}
+
+TEST_CASE("an env that never ends its episodes hits max_steps", "[eval]") {
+  // the episode is cut at 45 s by the protocol, so only a tiny max_steps can trip
+  ProtocolConfig c = one_episode();
+  c.max_steps = 100;
+  FakeEnv e({{walk(1000000, Termination::time_out, 0.1)}});
+  ZeroPolicy p;
+  CHECK_THROWS_WITH(run_protocol(c, e, p), Catch::Contains("max_steps"));
+}
+
+TEST_CASE("kept episodes follow the (ordinal, env) order, not finish order", "[eval]") {
+  // env 0: long successes; env 1: quick falls; env 2: medium stuck; each episode tagged by its
+  // torque ratio = 10·env + ordinal
+  auto tagged = [](Index env, int steps, Termination end, double speed) {
+    std::vector<Script> list;
+    for (int o = 0; o < 6; ++o)
+      list.push_back({steps, end, [=](int, StepSample& s) {
+                        s.base_x = speed * s.episode_time;
+                        const double goal = speed * steps * FakeEnv::dt;
+                        s.goal_distance = end == Termination::goal_reached ? s.base_x - goal : -5;
+                        s.torque_ratio = double(10 * env + o);
+                      }});
+    return list;
+  };
+  const std::vector<std::vector<Script>> scripts{tagged(0, 400, Termination::goal_reached, 0.5),
+                                                 tagged(1, 30, Termination::fall, 0.5),
+                                                 tagged(2, 150, Termination::stuck, 0.0)};
+  ProtocolConfig c;
+  c.episodes = 8;
+  c.smoke = true;
+  FakeEnv e(scripts);
+  ZeroPolicy p;
+  const auto r = run_protocol(c, e, p);
+  REQUIRE(r.size() == 8);
+  int falls = 0, successes = 0;
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    CHECK(r[i].env == Index(i % 3));
+    CHECK(r[i].ordinal == Index(i / 3));
+    CHECK(r[i].gait.torque_ratio == Approx(10.0 * double(i % 3) + double(i / 3)));
+    falls += r[i].outcome == Outcome::fall;
+    successes += r[i].outcome == Outcome::success;
+  }
+  // envs 0 and 1 give 3 episodes each, env 2 gives 2; finish order would keep 8 falls
+  CHECK(falls == 3);
+  CHECK(successes == 3);
+  // the run lasts until env 0's third episode is decided
+  CHECK(e.steps == 3 * 400);
+  CHECK(e.resets == 1);
+  REQUIRE_FALSE(p.resets.empty());
+  CHECK(p.resets.front() == std::vector<Index>{0, 1, 2});
+  CHECK(p.resets[1] == std::vector<Index>{1});  // env 1's first fall at step 30
+
+  FakeEnv again(scripts);
+  ZeroPolicy q;
+  const auto r2 = run_protocol(c, again, q);
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    CHECK(r2[i].outcome == r[i].outcome);
+    CHECK(r2[i].end_time_s == r[i].end_time_s);
+  }
+}
