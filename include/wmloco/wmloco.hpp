@@ -8,3 +8,4 @@
 #include <wmloco/sensors.hpp>
 #include <wmloco/rewards.hpp>
 #include <wmloco/sim.hpp>
+#include <wmloco/eval.hpp>
