@@ -1,0 +1,98 @@
+#pragma once
+/// \file The two agents of the paper's matched comparison: WM-LOCO (encoders + RSSM + f = g(h)
+/// + MoE actor-critic) and the PPO baseline (the same with the world-model pathway and its loss
+/// removed). Everything else — encoders, MoE, AMP, hyper-parameters — is shared by construction.
+
+#include <string>
+#include <vector>
+
+#include <wmloco/amp/discriminator.hpp>
+#include <wmloco/core/check.hpp>
+#include <wmloco/nn/adam.hpp>
+#include <wmloco/nn/conv.hpp>
+#include <wmloco/nn/moe.hpp>
+#include <wmloco/ppo/config.hpp>
+#include <wmloco/rssm/config.hpp>
+
+namespace wmloco::agent {
+
+enum class Method { wmloco, ppo };
+
+inline const char* name_of(Method m) { return m == Method::wmloco ? "wmloco" : "ppo"; }
+
+/// Observation sizes the agent is built for (the env's spec, copied by the caller).
+struct Inputs {
+  Index proprio = 5 * 45;   ///< the 5-frame history, flattened
+  Index proprio_frame = 45; ///< one frame: the world model's proprio target
+  Index command = 3;
+  Index privileged = 0;     ///< extra critic inputs (0 = symmetric actor-critic)
+  Index action = 12;
+  Index amp_state = 30;
+  nn::ConvEncoderConfig depth{};  ///< 1 × 18 × 32 by default
+};
+
+struct Config {
+  Method method = Method::wmloco;
+  Inputs inputs{};
+  // shared encoders
+  std::vector<Index> proprio_encoder_hidden{256};
+  Index proprio_embed = 128;
+  // the world model (WM-LOCO only); embed/action/proprio are set from the inputs
+  rssm::Config world_model{};
+  double world_model_coef = 1.0;  ///< weight of L_WM in the joint objective (the paper: 1)
+  /// PPO gradients through f = g(h) into the RSSM: the paper co-trains end-to-end (false);
+  /// WMP stops the gradient (true).
+  bool detach_features = false;
+  // actor-critic
+  nn::MoeConfig actor{.in = 0, .out = 0, .experts = 4, .expert_hidden = {512, 256, 128}};
+  nn::MoeConfig critic{.in = 0, .out = 1, .experts = 4, .expert_hidden = {512, 256, 128}};
+  double init_action_std = 1.0;  ///< rsl_rl's init_noise_std
+  bool normalize_proprio = true;  ///< running normaliser on the proprio history (rsl_rl's)
+  // learning
+  ppo::Config ppo{};
+  double adam_eps = 1e-8;
+  bool use_amp = true;
+  amp::DiscriminatorConfig amp{};
+  std::uint64_t seed = 1;
+
+  bool has_world_model() const { return method == Method::wmloco; }
+  Index policy_input() const {
+    return proprio_embed + inputs.command + depth_embed() +
+           (has_world_model() ? world_model.feature : 0);
+  }
+  Index depth_embed() const {
+    const auto grids = nn::encoder_grids(inputs.depth);
+    return inputs.depth.stage_channels.back() * grids.back().first * grids.back().second;
+  }
+};
+
+/// Fills the derived sizes (RSSM embed/action/proprio, MoE in/out) and validates everything;
+/// throws `wmloco::Error` naming the field.
+inline Config resolve(Config c) {
+  const auto& in = c.inputs;
+  WMLOCO_REQUIRE(in.proprio > 0 && in.proprio_frame > 0, "agent.inputs.proprio sizes must be > 0");
+  WMLOCO_REQUIRE(in.action > 0, "agent.inputs.action must be > 0, got ", in.action);
+  WMLOCO_REQUIRE(in.command >= 0 && in.privileged >= 0, "agent.inputs sizes must be >= 0");
+  WMLOCO_REQUIRE(c.proprio_embed > 0, "agent.proprio_embed must be > 0, got ", c.proprio_embed);
+  WMLOCO_REQUIRE(c.world_model_coef >= 0, "agent.world_model_coef must be >= 0, got ",
+                 c.world_model_coef);
+  WMLOCO_REQUIRE(c.init_action_std > 0, "agent.init_action_std must be > 0, got ",
+                 c.init_action_std);
+  c.world_model.embed = c.proprio_embed + c.depth_embed();
+  c.world_model.action = in.action;
+  c.world_model.proprio = in.proprio_frame;
+  c.world_model.depth = in.depth;
+  if (c.has_world_model()) rssm::validate(c.world_model);
+  c.actor.in = c.policy_input();
+  c.actor.out = in.action;
+  c.critic.in = c.policy_input() + in.privileged;
+  c.critic.out = 1;
+  ppo::validate(c.ppo);
+  if (c.use_amp) {
+    c.amp.state = in.amp_state;
+    amp::validate(c.amp);
+  }
+  return c;
+}
+
+}  // namespace wmloco::agent

@@ -1,0 +1,345 @@
+#pragma once
+/// \file Collection into a rollout and the joint update: L_PPO + L_WM as ONE objective (the
+/// paper), one Adam step per minibatch with rsl_rl's KL-adaptive learning rate and global-norm
+/// clip; the AMP discriminator trained beside it with its own optimiser.
+
+#include <cmath>
+#include <sstream>
+#include <vector>
+
+#include <wmloco/agent/agent.hpp>
+#include <wmloco/amp/expert.hpp>
+#include <wmloco/ppo.hpp>
+
+namespace wmloco::agent {
+
+/// Observation groups of the rollout storage.
+enum Group : std::size_t {
+  g_proprio, g_proprio_frame, g_depth, g_command, g_privileged, g_prev_action, g_wm_noise,
+  g_wm_reward, g_amp_transition, g_count
+};
+
+/// T steps of N envs, and the world model's state before step 0 (truncated BPTT).
+template <Scalar S>
+struct Rollout {
+  ppo::Storage<S> storage;
+  MatX<S> initial_deter, initial_stoch;  ///< [deter × N], [stoch × N]
+};
+
+template <Scalar S>
+Rollout<S> make_rollout(const Model<S>& m, Index envs) {
+  const auto& c = m.cfg;
+  const auto& in = c.inputs;
+  const Index noise = c.has_world_model() ? c.world_model.noise_size() : 0;
+  std::vector<Index> dims(g_count);
+  dims[g_proprio] = in.proprio;
+  dims[g_proprio_frame] = in.proprio_frame;
+  dims[g_depth] = in.depth.channels * in.depth.height * in.depth.width;
+  dims[g_command] = in.command;
+  dims[g_privileged] = in.privileged;
+  dims[g_prev_action] = in.action;
+  dims[g_wm_noise] = noise;
+  dims[g_wm_reward] = 1;
+  dims[g_amp_transition] = c.use_amp ? 2 * in.amp_state : 0;
+  Rollout<S> r{ppo::Storage<S>(c.ppo.steps_per_env, envs, dims, in.action), {}, {}};
+  if (c.has_world_model()) {
+    r.initial_deter.resize(c.world_model.deter, envs);
+    r.initial_stoch.resize(c.world_model.stoch_size(), envs);
+  }
+  return r;
+}
+
+/// The optimisers' state and everything else a resumed run needs besides the model.
+template <Scalar S>
+struct Trainer {
+  nn::AdamConfig adam;               ///< lr is the current (adapted) learning rate
+  nn::AdamState<S> adam_state;
+  nn::AdamConfig amp_adam;
+  nn::AdamState<S> amp_adam_state;
+  ActorState<S> actor;               ///< the envs' recurrent state across iterations
+  MatX<S> start;                     ///< [1 × N] 1 where the next step starts an episode
+  MatX<S> last_reward;               ///< [1 × N] reward of the previous step (WM target)
+  core::Rng rng;                     ///< minibatch shuffles, action noise, WM noise, expert draws
+  std::int64_t iteration = 0;
+  autodiff::Tape<S> tape;
+  ActWorkspace<S> act_ws;
+  nn::MlpWorkspace<S> amp_ws;
+};
+
+template <Scalar S>
+Trainer<S> make_trainer(const Model<S>& m, Index envs) {
+  Trainer<S> tr;
+  tr.adam.lr = m.cfg.ppo.learning_rate;
+  tr.adam.eps = m.cfg.adam_eps;
+  tr.adam_state = nn::make_adam_state(m.arena);
+  tr.amp_adam.lr = m.cfg.amp.learning_rate;
+  if (m.cfg.use_amp) tr.amp_adam_state = nn::make_adam_state(m.amp_arena);
+  tr.actor = make_actor_state(m, envs);
+  tr.start = MatX<S>::Ones(1, envs);
+  tr.last_reward = MatX<S>::Zero(1, envs);
+  tr.rng = core::Rng(m.cfg.seed, 0x7EA1);
+  tr.act_ws = make_act_workspace(m, envs);
+  if (m.cfg.use_amp) tr.amp_ws = nn::make_workspace<S>(m.discriminator.net, envs);
+  return tr;
+}
+
+/// Acts for N envs at step t of the rollout: updates the proprio normaliser, draws the world
+/// model's noise, runs the policy, samples actions and records everything step t needs.
+/// \param actions [action × N] out: what to send to the env
+template <Scalar S>
+void act(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, Index t, const ObservationView<S>& obs,
+         MatArg<S> actions) {
+  auto& st = r.storage;
+  const auto& c = m.cfg;
+  const Index n = st.envs;
+  if (c.normalize_proprio) m.proprio_normalizer.update(obs.proprio);
+  if (t == 0 && c.has_world_model()) {
+    // the state before step 0, with this step's resets applied as the unroll will apply them
+    r.initial_deter = tr.actor.world_model.deter;
+    r.initial_stoch = tr.actor.world_model.stoch;
+  }
+  auto block = [&](Group g) { return st.observation_block(g, t); };
+  if (c.normalize_proprio)
+    m.proprio_normalizer.apply(obs.proprio, block(g_proprio));
+  else
+    block(g_proprio) = obs.proprio;
+  block(g_depth) = obs.depth;
+  block(g_command) = obs.command;
+  if (c.inputs.privileged > 0) block(g_privileged) = obs.privileged;
+  block(g_prev_action) = tr.actor.prev_action;
+  block(g_wm_reward) = tr.last_reward;
+  st.episode_starts.row(t) = tr.start;
+  if (c.has_world_model()) rssm::draw_noise(c.world_model, block(g_wm_noise), tr.rng);
+  auto mean = st.block(st.action_mean, t, n);
+  MatX<S> value(1, n);
+  policy_step(m, tr.actor, obs, block(g_wm_noise), false, mean, value, tr.act_ws);
+  st.values.row(t) = value;
+  auto a = st.action_block(t);
+  nn::sample(m.arena, m.action_dist, mean, a, tr.rng);
+  const auto log_std = m.arena.value(m.action_dist.log_std);
+  st.block(st.action_std, t, n) = log_std.array().exp().matrix().replicate(1, n);
+  RowVecX<S> lp(n);
+  nn::log_prob(m.arena, m.action_dist, mean, a, lp);
+  st.log_probs.row(t) = lp;
+  actions = a;
+  tr.actor.prev_action = a;
+  tr.start.setZero();
+}
+
+/// Records the env's answer to step t: rewards (+ the AMP style reward), episode ends, and the
+/// world model's targets; restarts the memory of envs whose episode ended.
+/// \param proprio_frame [frame × N] the newest proprio frame of the observation at step t
+///        (what the world model reconstructs at t), from the env before its resets
+template <Scalar S>
+void record(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, Index t, ConstMatArg<S> proprio_frame,
+            ConstMatArg<S> amp_transition, ConstMatArg<S> reward,
+            const std::vector<std::uint8_t>& terminated,
+            const std::vector<std::uint8_t>& truncated) {
+  auto& st = r.storage;
+  const Index n = st.envs;
+  st.observation_block(g_proprio_frame, t) = proprio_frame;
+  RowVecX<S> total = reward;
+  if (m.cfg.use_amp) {
+    st.observation_block(g_amp_transition, t) = amp_transition;
+    RowVecX<S> style(n);
+    amp::style_reward(m.amp_arena, m.discriminator, amp_transition, style, tr.amp_ws);
+    total += style;
+  }
+  WMLOCO_REQUIRE(total.allFinite(), "non-finite reward at rollout step ", t,
+                 " (check the env's reward terms and the AMP state)");
+  st.rewards.row(t) = total;
+  std::vector<Index> ended;
+  for (Index e = 0; e < n; ++e) {
+    const bool done = terminated[static_cast<std::size_t>(e)] || truncated[static_cast<std::size_t>(e)];
+    st.dones(t, e) = done;
+    st.time_outs(t, e) = truncated[static_cast<std::size_t>(e)] && !terminated[static_cast<std::size_t>(e)];
+    tr.last_reward(0, e) = done ? S(0) : total(e);
+    if (done) ended.push_back(e);
+  }
+  reset(m, tr.actor, ended);
+  for (Index e : ended) tr.start(0, e) = 1;
+}
+
+/// Returns and advantages after the rollout, from the values of the next observations.
+template <Scalar S>
+void compute_returns(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, const ObservationView<S>& next) {
+  auto& st = r.storage;
+  const Index n = st.envs;
+  MatX<S> mean(m.cfg.inputs.action, n), last(1, n), noise;
+  // V(s_T) from a copy of the recurrent state: the next rollout starts from the real one
+  ActorState<S> peek = tr.actor;
+  if (m.cfg.has_world_model()) {
+    noise = MatX<S>::Zero(m.cfg.world_model.noise_size(), n);
+    core::Rng value_rng = tr.rng.split(0x7A1E);
+    rssm::draw_noise(m.cfg.world_model, noise, value_rng);
+  }
+  policy_step(m, peek, next, noise, false, mean, last, tr.act_ws);
+  const S gamma = static_cast<S>(m.cfg.ppo.gamma), lam = static_cast<S>(m.cfg.ppo.lam);
+  ppo::bootstrap_time_outs(gamma, st.rewards, st.values, st.time_outs);
+  ppo::compute_gae(gamma, lam, m.cfg.ppo.normalize_advantages, st.rewards, st.dones, st.values,
+                   last, st.returns, st.advantages);
+}
+
+/// What one update did (means over its minibatches).
+struct UpdateStats {
+  double surrogate = 0, value = 0, entropy = 0, kl = 0, learning_rate = 0, grad_norm = 0;
+  double wm_total = 0, wm_proprio = 0, wm_depth = 0, wm_reward = 0, wm_kl = 0;
+  double amp_total = 0, amp_expert = 0, amp_policy = 0, amp_gradient_penalty = 0;
+  double action_std = 0;
+};
+
+namespace detail {
+
+/// Copies the time-major columns of the chosen envs: [dim × T·N] → [dim × T·B].
+template <Scalar S>
+void gather(const MatX<S>& from, Index steps, Index envs, const std::vector<Index>& pick,
+            MatX<S>& to) {
+  const Index b = static_cast<Index>(pick.size());
+  to.resize(from.rows(), steps * b);
+  for (Index t = 0; t < steps; ++t)
+    for (Index k = 0; k < b; ++k) to.col(t * b + k) = from.col(t * envs + pick[static_cast<std::size_t>(k)]);
+}
+
+/// [T × N] per-step scalars of the chosen envs as a time-major row [1 × T·B].
+template <Scalar S>
+void gather_scalars(const MatX<S>& from, const std::vector<Index>& pick, MatX<S>& to) {
+  const Index steps = from.rows(), b = static_cast<Index>(pick.size());
+  to.resize(1, steps * b);
+  for (Index t = 0; t < steps; ++t)
+    for (Index k = 0; k < b; ++k) to(0, t * b + k) = from(t, pick[static_cast<std::size_t>(k)]);
+}
+
+inline void require_finite(double v, const char* term, std::int64_t iteration, Index epoch,
+                           Index minibatch) {
+  WMLOCO_REQUIRE(std::isfinite(v), "non-finite ", term, " (", v, ") at iteration ", iteration,
+                 ", epoch ", epoch, ", minibatch ", minibatch,
+                 ": the update was stopped before touching the weights");
+}
+
+}  // namespace detail
+
+/// The joint update over a collected rollout (returns already computed).
+/// \param expert the motion library of the AMP prior (required when cfg.use_amp)
+/// \param control_dt the env's step [s], the time between the two states of an AMP pair
+template <Scalar S>
+UpdateStats update(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, const amp::MotionLibrary* expert,
+                   double control_dt) {
+  namespace ad = autodiff;
+  const auto& c = m.cfg;
+  const auto& st = r.storage;
+  const Index T = st.steps, N = st.envs;
+  WMLOCO_REQUIRE(!c.use_amp || expert != nullptr, "agent update: AMP is on but no motion library");
+  UpdateStats s;
+  Batch<S> b;
+  MatX<S> old_log_prob, advantages, returns, old_values, old_mean, old_std, amp_policy, amp_expert;
+  Index count = 0;
+  auto& t = tr.tape;
+  for (Index epoch = 0; epoch < c.ppo.learning_epochs; ++epoch) {
+    const auto batches = ppo::env_minibatches(N, c.ppo.mini_batches, tr.rng);
+    for (std::size_t k = 0; k < batches.size(); ++k) {
+      const auto& pick = batches[k];
+      const Index B = static_cast<Index>(pick.size());
+      b.steps = T;
+      b.envs = B;
+      auto g = [&](Group grp, MatX<S>& to) { detail::gather(st.observations[grp], T, N, pick, to); };
+      g(g_proprio, b.proprio);
+      g(g_proprio_frame, b.proprio_frame);
+      g(g_depth, b.depth);
+      g(g_command, b.command);
+      g(g_privileged, b.privileged);
+      g(g_prev_action, b.prev_actions);
+      g(g_wm_noise, b.wm_noise);
+      g(g_wm_reward, b.wm_reward);
+      detail::gather(st.actions, T, N, pick, b.actions);
+      detail::gather(st.action_mean, T, N, pick, old_mean);
+      detail::gather(st.action_std, T, N, pick, old_std);
+      detail::gather_scalars(st.episode_starts, pick, b.starts);
+      detail::gather_scalars(st.log_probs, pick, old_log_prob);
+      detail::gather_scalars(st.advantages, pick, advantages);
+      detail::gather_scalars(st.returns, pick, returns);
+      detail::gather_scalars(st.values, pick, old_values);
+      if (c.has_world_model()) {
+        b.initial_deter.resize(r.initial_deter.rows(), B);
+        b.initial_stoch.resize(r.initial_stoch.rows(), B);
+        for (Index j = 0; j < B; ++j) {
+          b.initial_deter.col(j) = r.initial_deter.col(pick[static_cast<std::size_t>(j)]);
+          b.initial_stoch.col(j) = r.initial_stoch.col(pick[static_cast<std::size_t>(j)]);
+        }
+      }
+      t.clear();
+      const auto f = forward(m, t, b);
+      const auto log_prob = nn::log_prob(t, m.arena, m.action_dist, f.mean, t.view(b.actions));
+      const auto entropy = nn::entropy(t, m.arena, m.action_dist);
+      const auto terms = ppo::ppo_loss(c.ppo, t, log_prob, f.value, entropy,
+                                       ppo::LossTargets<S>{t.view(old_log_prob), t.view(advantages),
+                                                           t.view(returns), t.view(old_values)});
+      auto total = terms.total;
+      if (c.has_world_model())
+        total = ad::add(t, total, ad::scale(t, f.world_model_loss, S(c.world_model_coef)));
+      const std::int64_t it = tr.iteration;
+      detail::require_finite(t.scalar(terms.surrogate), "PPO surrogate loss", it, epoch, Index(k));
+      detail::require_finite(t.scalar(terms.value), "PPO value loss", it, epoch, Index(k));
+      if (c.has_world_model()) {
+        detail::require_finite(t.scalar(f.world_model.proprio), "world-model proprio loss", it, epoch, Index(k));
+        detail::require_finite(t.scalar(f.world_model.depth), "world-model depth loss", it, epoch, Index(k));
+        detail::require_finite(t.scalar(f.world_model.reward), "world-model reward loss", it, epoch, Index(k));
+        detail::require_finite(t.scalar(f.world_model.kl), "world-model KL", it, epoch, Index(k));
+      }
+      // KL of the new policy to the collection policy, for the adaptive learning rate
+      const MatX<S> new_mean = t.value(f.mean);
+      const MatX<S> new_std = m.arena.value(m.action_dist.log_std).array().exp().matrix().replicate(1, new_mean.cols());
+      const double kl = ppo::mean_gaussian_kl(old_mean, old_std, new_mean, new_std);
+      tr.adam.lr = ppo::adapt_learning_rate(c.ppo, tr.adam.lr, kl);
+      m.arena.zero_grad();
+      t.backward(total);
+      const double norm = nn::clip_grad_norm(m.arena, static_cast<S>(c.ppo.max_grad_norm));
+      detail::require_finite(norm, "gradient norm", it, epoch, Index(k));
+      nn::adam_step(tr.adam, tr.adam_state, m.arena);
+      s.surrogate += t.scalar(terms.surrogate);
+      s.value += t.scalar(terms.value);
+      s.entropy += t.scalar(terms.entropy);
+      s.kl += kl;
+      s.grad_norm += norm;
+      if (c.has_world_model()) {
+        s.wm_total += t.scalar(f.world_model.total);
+        s.wm_proprio += t.scalar(f.world_model.proprio);
+        s.wm_depth += t.scalar(f.world_model.depth);
+        s.wm_reward += t.scalar(f.world_model.reward);
+        s.wm_kl += t.scalar(f.world_model.kl);
+      }
+      if (c.use_amp) {
+        // the discriminator on this minibatch's transitions against as many expert pairs
+        detail::gather(st.observations[g_amp_transition], T, N, pick, amp_policy);
+        amp_expert.resize(amp_policy.rows(), amp_policy.cols());
+        amp::sample_pairs(*expert, control_dt, amp_expert, tr.rng);
+        auto& d = m.discriminator;
+        d.normalizer.update(amp_expert.topRows(c.amp.state));
+        d.normalizer.update(amp_policy.topRows(c.amp.state));
+        t.clear();
+        const auto l = amp::discriminator_loss(t, m.amp_arena, d,
+                                               t.constant(amp::normalize_pairs(d, amp_expert)),
+                                               t.constant(amp::normalize_pairs(d, amp_policy)));
+        detail::require_finite(t.scalar(l.total), "AMP discriminator loss", it, epoch, Index(k));
+        m.amp_arena.zero_grad();
+        t.backward(l.total);
+        nn::adam_step(tr.amp_adam, tr.amp_adam_state, m.amp_arena);
+        s.amp_total += t.scalar(l.total);
+        s.amp_expert += t.scalar(l.expert);
+        s.amp_policy += t.scalar(l.policy);
+        if (l.gradient_penalty.valid()) s.amp_gradient_penalty += t.scalar(l.gradient_penalty);
+      }
+      ++count;
+    }
+  }
+  const double inv = 1.0 / double(count);
+  for (double* v : {&s.surrogate, &s.value, &s.entropy, &s.kl, &s.grad_norm, &s.wm_total,
+                    &s.wm_proprio, &s.wm_depth, &s.wm_reward, &s.wm_kl, &s.amp_total,
+                    &s.amp_expert, &s.amp_policy, &s.amp_gradient_penalty})
+    *v *= inv;
+  s.learning_rate = tr.adam.lr;
+  s.action_std = m.arena.value(m.action_dist.log_std).array().exp().mean();
+  ++tr.iteration;
+  return s;
+}
+
+}  // namespace wmloco::agent

@@ -1,0 +1,228 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include <wmloco/agent.hpp>
+
+using namespace wmloco;
+namespace ad = wmloco::autodiff;
+
+namespace {
+
+agent::Config tiny(agent::Method method) {
+  agent::Config c;
+  c.method = method;
+  c.inputs.proprio = 8;
+  c.inputs.proprio_frame = 4;
+  c.inputs.action = 2;
+  c.inputs.amp_state = 3;
+  c.inputs.privileged = 2;
+  c.inputs.depth.height = 8;
+  c.inputs.depth.width = 8;
+  c.inputs.depth.stage_channels = {4};
+  c.proprio_encoder_hidden = {16};
+  c.proprio_embed = 8;
+  c.world_model.deter = 16;
+  c.world_model.hidden = 16;
+  c.world_model.stoch = 4;
+  c.world_model.decoder_hidden = {16};
+  c.world_model.feature_hidden = {8};
+  c.world_model.feature = 4;
+  c.actor.expert_hidden = {16};
+  c.actor.experts = 2;
+  c.critic.expert_hidden = {16};
+  c.critic.experts = 2;
+  c.amp.hidden = {16};
+  c.ppo.steps_per_env = 3;
+  c.ppo.learning_epochs = 1;
+  c.ppo.mini_batches = 1;
+  return c;
+}
+
+struct FakeObs {
+  MatX<float> proprio, depth, command, privileged, frame, amp;
+  FakeObs(const agent::Config& c, Index n, core::Rng& rng)
+      : proprio(c.inputs.proprio, n), depth(64, n), command(3, n), privileged(2, n),
+        frame(c.inputs.proprio_frame, n), amp(2 * c.inputs.amp_state, n) {
+    rng.fill_normal(proprio);
+    rng.fill_uniform(depth, 0.0f, 1.0f);
+    rng.fill_normal(command);
+    rng.fill_normal(privileged);
+    rng.fill_normal(frame);
+    rng.fill_normal(amp);
+  }
+  agent::ObservationView<float> view() const {
+    auto m = [](const MatX<float>& x) { return ConstMatMap<float>(x.data(), x.rows(), x.cols()); };
+    return {m(proprio), m(depth), m(command), m(privileged)};
+  }
+};
+
+// collects a full rollout of random observations with an episode end at step 1 for env 0
+template <class M, class T>
+void collect(M& model, T& trainer, agent::Rollout<float>& r, Index n, core::Rng& rng) {
+  MatX<float> actions(model.cfg.inputs.action, n);
+  for (Index t = 0; t < r.storage.steps; ++t) {
+    FakeObs o(model.cfg, n, rng);
+    agent::act(model, trainer, r, t, o.view(), actions);
+    std::vector<std::uint8_t> term(static_cast<std::size_t>(n), 0), trunc = term;
+    if (t == 1) term[0] = 1;
+    MatX<float> reward(1, n);
+    rng.fill_normal(reward);
+    agent::record(model, trainer, r, t, o.frame, o.amp, reward, term, trunc);
+  }
+  FakeObs next(model.cfg, n, rng);
+  agent::compute_returns(model, trainer, r, next.view());
+}
+
+agent::Batch<float> whole_rollout(const agent::Rollout<float>& r) {
+  const auto& st = r.storage;
+  agent::Batch<float> b;
+  b.steps = st.steps;
+  b.envs = st.envs;
+  b.proprio = st.observations[agent::g_proprio];
+  b.proprio_frame = st.observations[agent::g_proprio_frame];
+  b.depth = st.observations[agent::g_depth];
+  b.command = st.observations[agent::g_command];
+  b.privileged = st.observations[agent::g_privileged];
+  b.prev_actions = st.observations[agent::g_prev_action];
+  b.wm_noise = st.observations[agent::g_wm_noise];
+  b.wm_reward = st.observations[agent::g_wm_reward];
+  b.actions = st.actions;
+  b.starts.resize(1, st.steps * st.envs);
+  for (Index t = 0; t < st.steps; ++t) b.starts.middleCols(t * st.envs, st.envs) = st.episode_starts.row(t);
+  b.initial_deter = r.initial_deter;
+  b.initial_stoch = r.initial_stoch;
+  return b;
+}
+
+}  // namespace
+
+TEST_CASE("replaying a rollout on the tape reproduces the policy that collected it",
+          "[agent][replay]") {
+  // what makes PPO's first ratio 1: same weights, same observations, same world-model noise
+  for (auto method : {agent::Method::wmloco, agent::Method::ppo}) {
+    auto m = agent::make_model<float>(tiny(method));
+    const Index n = 4;
+    auto tr = agent::make_trainer(m, n);
+    auto r = agent::make_rollout(m, n);
+    core::Rng rng(3);
+    collect(m, tr, r, n, rng);
+    ad::Tape<float> t;
+    const auto f = agent::forward(m, t, whole_rollout(r));
+    const MatX<float> mean = t.value(f.mean);
+    MatX<float> values(1, mean.cols());
+    for (Index k = 0; k < r.storage.steps; ++k)
+      values.middleCols(k * n, n) = r.storage.values.row(k);
+    INFO(agent::name_of(method));
+    CHECK((mean - r.storage.action_mean).cwiseAbs().maxCoeff() < 1e-4f);
+    CHECK((MatX<float>(t.value(f.value)) - values).cwiseAbs().maxCoeff() < 1e-4f);
+  }
+}
+
+TEST_CASE("the baseline is WM-LOCO minus the world model, nothing else", "[agent][matched]") {
+  const auto w = agent::make_model<float>(tiny(agent::Method::wmloco));
+  const auto p = agent::make_model<float>(tiny(agent::Method::ppo));
+  std::size_t wm_tensors = 0, shared = 0;
+  for (const auto& e : w.arena.entries()) {
+    if (e.name.rfind("wm.", 0) == 0) {
+      ++wm_tensors;
+      continue;
+    }
+    const auto q = p.arena.find(e.name);
+    if (!q.valid()) continue;  // the actor/critic input layers differ by the f_t columns
+    ++shared;
+    if (q.rows == e.rows && q.cols == e.cols) continue;
+    const bool input_layer =
+        e.name.find(".gate") != std::string::npos || e.name.find(".l0.w") != std::string::npos;
+    INFO(e.name);
+    CHECK(input_layer);
+  }
+  CHECK(wm_tensors > 10);
+  CHECK(shared + wm_tensors == w.arena.entries().size());
+  CHECK(p.arena.find("wm.gru.w").valid() == false);
+  CHECK(w.cfg.actor.in == p.cfg.actor.in + w.cfg.world_model.feature);
+}
+
+TEST_CASE("world-model gradients reach the shared encoders; the detach switch stops PPO's",
+          "[agent][gradients]") {
+  for (bool detach : {false, true}) {
+    auto cfg = tiny(agent::Method::wmloco);
+    cfg.detach_features = detach;
+    auto m = agent::make_model<float>(cfg);
+    const Index n = 4;
+    auto tr = agent::make_trainer(m, n);
+    auto r = agent::make_rollout(m, n);
+    core::Rng rng(5);
+    collect(m, tr, r, n, rng);
+    ad::Tape<float> t;
+    const auto f = agent::forward(m, t, whole_rollout(r));
+    auto grad_norm = [&](const std::string& prefix) {
+      double s = 0;
+      for (const auto& e : m.arena.entries())
+        if (e.name.rfind(prefix, 0) == 0) s += m.arena.grad(m.arena.find(e.name)).squaredNorm();
+      return std::sqrt(s);
+    };
+    // L_WM alone trains the encoders
+    m.arena.zero_grad();
+    t.backward(f.world_model_loss);
+    CHECK(grad_norm("proprio_encoder.") > 0);
+    CHECK(grad_norm("depth_encoder.") > 0);
+    CHECK(grad_norm("actor.") == 0);
+    // the policy's loss alone reaches the RSSM only without the detach
+    t.zero_grad();
+    m.arena.zero_grad();
+    t.backward(ad::sum(t, f.mean));
+    INFO("detach " << detach);
+    CHECK(grad_norm("wm.feature_head.") > 0);
+    if (detach)
+      CHECK(grad_norm("wm.gru.") == 0);
+    else
+      CHECK(grad_norm("wm.gru.") > 0);
+  }
+}
+
+TEST_CASE("an update changes the weights, adapts the learning rate and reports every term",
+          "[agent][update]") {
+  auto m = agent::make_model<float>(tiny(agent::Method::wmloco));
+  const Index n = 4;
+  auto tr = agent::make_trainer(m, n);
+  auto r = agent::make_rollout(m, n);
+  core::Rng rng(7);
+  collect(m, tr, r, n, rng);
+  const auto lib = amp::make_library({amp::make_walking_clip()});
+  // the tiny model's AMP state has 3 features; use a library of matching size
+  amp::MotionLibrary small;
+  small.state_size = 3;
+  small.fps = {50};
+  small.states = {lib.states[0].topRows(3)};
+  const VecX<float> before = m.arena.values();
+  const auto s = agent::update(m, tr, r, &small, 0.02);
+  CHECK((m.arena.values() - before).norm() > 0);
+  CHECK(std::isfinite(s.surrogate));
+  CHECK(s.wm_depth > 0);
+  CHECK(s.wm_kl >= 0);
+  CHECK(s.amp_total > 0);
+  CHECK(s.learning_rate > 0);
+  CHECK(tr.iteration == 1);
+}
+
+TEST_CASE("non-finite inputs stop with a diagnosis", "[agent][errors]") {
+  auto m = agent::make_model<float>(tiny(agent::Method::wmloco));
+  const Index n = 4;
+  auto tr = agent::make_trainer(m, n);
+  auto r = agent::make_rollout(m, n);
+  core::Rng rng(9);
+  FakeObs o(m.cfg, n, rng);
+  MatX<float> actions(2, n), reward = MatX<float>::Zero(1, n);
+  agent::act(m, tr, r, 0, o.view(), actions);
+  reward(0, 2) = std::numeric_limits<float>::quiet_NaN();
+  std::vector<std::uint8_t> none(static_cast<std::size_t>(n), 0);
+  CHECK_THROWS_WITH(agent::record(m, tr, r, 0, o.frame, o.amp, reward, none, none),
+                    Catch::Contains("non-finite reward at rollout step 0"));
+  auto bad = tiny(agent::Method::wmloco);
+  bad.world_model.interval = 5;
+  CHECK_THROWS_WITH(agent::make_model<float>(bad), Catch::Contains("rssm.interval"));
+  bad = tiny(agent::Method::wmloco);
+  bad.ppo.gamma = 2;
+  CHECK_THROWS_WITH(agent::make_model<float>(bad), Catch::Contains("ppo.gamma"));
+}
