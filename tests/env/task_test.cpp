@@ -1,0 +1,419 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <numeric>
+#include <string>
+#include <vector>
+
+#include <wmloco/core/rng.hpp>
+#include <wmloco/env/task.hpp>
+#include <wmloco/sim/reference_sim.hpp>
+
+using namespace wmloco;
+
+namespace {
+
+const sim::G1& g1() {
+  static const sim::G1 g = [] {
+    sim::G1Config c;
+    c.mjcf_path = std::string(WMLOCO_SOURCE_DIR) + "/models/unitree_g1/g1_12dof.xml";
+    c.body_collisions = true;
+    return sim::load_g1(c);
+  }();
+  return g;
+}
+
+// a small, fast configuration: a 2-row grid of flat and stairs tiles
+env::Config small_config(Index n, int threads = 1) {
+  env::Config c;
+  c.num_envs = n;
+  c.threads = threads;
+  c.terrain.world.levels.num_rows = 2;
+  c.terrain.world.levels.steps_per_row = {3, 3, 3, 3, 3, 3, 3, 3, 3, 3};
+  c.terrain.world.columns = {terrain::TerrainClass::flat, terrain::TerrainClass::stairs};
+  c.terrain.curriculum.num_levels = 2;
+  c.terrain.curriculum.max_init_level = 1;
+  return c;
+}
+
+struct Rig {
+  sim::ReferenceSim sim;
+  env::LocomotionTask<sim::ReferenceSim, double> task;
+  env::Observations<double> obs;
+  env::StepInfo<double> info;
+  Rig(const env::Config& c, int sim_threads = 1)
+      : sim(g1(), sim::ReferenceSimConfig{c.num_envs, 4, sim_threads}), task(c, sim) {
+    task.reset_all(obs);
+  }
+  void step(const MatX<double>& a) { task.step(a, obs, info); }
+  void hold(int steps) {
+    const MatX<double> zero = MatX<double>::Zero(12, task.num_envs());
+    for (int k = 0; k < steps; ++k) step(zero);
+  }
+};
+
+// the G1 standing at (x, y) on ground z = 0 with the default pose, rotated by rpy
+MatX<double> pose_at(double x, double y, double z, double roll = 0, double pitch = 0) {
+  MatX<double> p(7, 1);
+  const Quat<double> q = core::quat_from_rpy(roll, pitch, 0.0);
+  p << x, y, z, q.w(), q.x(), q.y(), q.z();
+  return p;
+}
+
+void place(Rig& r, Index e, const MatX<double>& pose) {
+  const std::vector<Index> envs{e};
+  MatX<double> joints = g1().default_pose;
+  r.sim.reset(envs, pose, joints);
+}
+
+}  // namespace
+
+static_assert(env::Env<env::LocomotionTask<sim::ReferenceSim, float>>);
+static_assert(env::Env<env::LocomotionTask<sim::ReferenceSim, double>>);
+
+TEST_CASE("spec: the paper's observation sizes for the 12-DoF G1", "[env]") {
+  Rig r(small_config(2));
+  const env::ObservationSpec s = r.task.spec();
+  CHECK(s.proprio_frame == 12 + 12 + 3 + 3 + 12);
+  CHECK(s.history == 5);
+  CHECK(s.proprio == 5 * 42);
+  CHECK(s.depth == 576);
+  CHECK(s.amp_state == 30);
+  CHECK(s.privileged == 3 + 17 * 11 + 2);
+  CHECK(s.control_dt == Approx(0.02));
+  CHECK(r.obs.proprio.rows() == 210);
+  CHECK(r.obs.proprio.cols() == 2);
+  CHECK(r.obs.depth.rows() == 576);
+  CHECK(r.obs.depth.minCoeff() >= 0.0);
+  CHECK(r.obs.depth.maxCoeff() <= 1.0);
+}
+
+TEST_CASE("observations: the scaled frame against hand-computed values", "[env]") {
+  env::Config c = small_config(1);
+  c.obs.noise_level = 0;
+  Rig r(c);
+  MatX<double> a = MatX<double>::Zero(12, 1);
+  for (int j = 0; j < 12; ++j) a(j, 0) = 0.1 * (j - 6);
+  r.step(a);
+  const auto& f = r.obs.proprio_frame;
+  const VecX<double> q0 = g1().default_pose;
+  for (int j = 0; j < 12; ++j) {
+    CHECK(f(j, 0) == Approx(r.sim.joint_pos()(j, 0) - q0[j]).margin(1e-12));
+    CHECK(f(12 + j, 0) == Approx(0.05 * r.sim.joint_vel()(j, 0)).margin(1e-12));
+    CHECK(f(30 + j, 0) == Approx(a(j, 0)).margin(1e-12));
+  }
+  for (int i = 0; i < 3; ++i)
+    CHECK(f(24 + i, 0) == Approx(0.25 * r.sim.base_ang_vel_base()(i, 0)).margin(1e-12));
+  const auto& qw = r.sim.base_orientation();
+  const Quat<double> q(qw(0, 0), qw(1, 0), qw(2, 0), qw(3, 0));
+  const Vec3<double> g = q.normalized().conjugate() * Vec3<double>(0, 0, -1);
+  for (int i = 0; i < 3; ++i) CHECK(f(27 + i, 0) == Approx(g[i]).margin(1e-9));
+  const auto& cmd = r.task.commands();
+  CHECK(r.obs.command(0, 0) == Approx(2.0 * cmd(0, 0)));
+  CHECK(r.obs.command(1, 0) == Approx(2.0 * cmd(1, 0)));
+  CHECK(r.obs.command(2, 0) == Approx(0.25 * cmd(2, 0)));
+  // AMP state: q, v_base, ω_base, q̇
+  CHECK(r.obs.amp_state.col(0).head(12).isApprox(r.sim.joint_pos().col(0)));
+  CHECK(r.obs.amp_state.col(0).segment(12, 3).isApprox(r.sim.base_lin_vel_base().col(0)));
+  CHECK(r.obs.amp_state.col(0).tail(12).isApprox(r.sim.joint_vel().col(0)));
+  // privileged: scaled base velocity first
+  CHECK(r.obs.privileged(0, 0) == Approx(2.0 * r.sim.base_lin_vel_base()(0, 0)));
+}
+
+TEST_CASE("actions: targets are q0 + 0.25 * clipped action", "[env]") {
+  env::Config c = small_config(1);
+  c.action.clip = 2.0;
+  Rig r(c);
+  MatX<double> a = MatX<double>::Zero(12, 1);
+  a(3, 0) = 50.0;  // clipped to 2
+  r.step(a);
+  CHECK(r.obs.proprio_frame(30 + 3, 0) == Approx(2.0));
+  CHECK(r.info.action_rate(0) == Approx(2.0));
+  const MatX<double> nan = MatX<double>::Constant(12, 1, std::nan(""));
+  CHECK_THROWS_AS(r.step(nan), Error);
+}
+
+TEST_CASE("history: newest frame first, filled with the first frame at reset", "[env]") {
+  env::Config c = small_config(1);
+  c.obs.noise_level = 0;
+  Rig r(c);
+  const Index d = 42;
+  for (int f = 1; f < 5; ++f)
+    CHECK(r.obs.proprio.col(0).segment(f * d, d).isApprox(r.obs.proprio.col(0).head(d)));
+  MatX<double> a = MatX<double>::Zero(12, 1);
+  a(0, 0) = 0.3;
+  r.step(a);
+  const VecX<double> first = r.obs.proprio.col(0).head(d);
+  a(0, 0) = -0.2;
+  r.step(a);
+  CHECK(r.obs.proprio(30, 0) == Approx(-0.2));
+  CHECK(r.obs.proprio(d + 30, 0) == Approx(0.3));
+  CHECK(r.obs.proprio.col(0).segment(d, d).isApprox(first));
+  CHECK(r.obs.proprio_frame.col(0).isApprox(r.obs.proprio.col(0).head(d)));
+  // an episode end refills the history with the new episode's first frame
+  place(r, 0, pose_at(1, 1, 0.2));
+  r.step(a);
+  REQUIRE(r.info.reason[0] == env::Termination::fall);
+  CHECK(r.obs.proprio(30, 0) == 0.0);
+  for (int f = 1; f < 5; ++f)
+    CHECK(r.obs.proprio.col(0).segment(f * d, d).isApprox(r.obs.proprio.col(0).head(d)));
+}
+
+TEST_CASE("commands: the standing share and the ranges", "[env]") {
+  env::CommandConfig c;
+  c.standing_share = 0.25;
+  core::Rng rng(7);
+  int standing = 0, zero_xy = 0;
+  const int n = 20000;
+  for (int i = 0; i < n; ++i) {
+    const env::Command k = env::sample_command(c, rng);
+    if (k.standing) {
+      ++standing;
+      CHECK(k.value.isZero());
+      continue;
+    }
+    if (k.value.head<2>().isZero()) ++zero_xy;
+    CHECK(k.value.x() >= c.vx_lo);
+    CHECK(k.value.x() <= c.vx_hi);
+    CHECK(std::abs(k.value.y()) <= c.vy_hi);
+  }
+  // binomial: std of the share is sqrt(0.25·0.75/n) ≈ 0.003
+  CHECK(double(standing) / n == Approx(0.25).margin(0.015));
+  CHECK(zero_xy > 0);
+  c.standing_share = 1.0;
+  CHECK(env::sample_command(c, rng).standing);
+}
+
+TEST_CASE("commands: standing envs have zero commands, heading turns toward +x", "[env]") {
+  env::Config c = small_config(16);
+  c.command.standing_share = 0.5;
+  Rig r(c);
+  int standing = 0;
+  for (Index e = 0; e < 16; ++e) {
+    if (!r.task.standing(e)) continue;
+    ++standing;
+    CHECK(r.task.commands().col(e).isZero());
+  }
+  CHECK(standing > 0);
+  CHECK(standing < 16);
+  r.hold(1);
+  for (Index e = 0; e < 16; ++e) {
+    if (r.task.standing(e)) continue;
+    const auto& qw = r.sim.base_orientation();
+    const Quat<double> q(qw(0, e), qw(1, e), qw(2, e), qw(3, e));
+    CHECK(r.task.commands()(2, e) ==
+          Approx(std::clamp(-0.5 * core::yaw_of(q.normalized()), -0.5, 0.5)).margin(1e-9));
+  }
+}
+
+TEST_CASE("terminations: tilt, low height, goal, blow-up and exact time-out", "[env]") {
+  env::Config c = small_config(1);
+  c.termination.episode_length = 0.2;  // 10 steps
+  SECTION("tilt past the limit is a fall") {
+    Rig r(c);
+    place(r, 0, pose_at(1.0, 4.0, 0.9, 1.3, 0));
+    r.step(MatX<double>::Zero(12, 1));
+    CHECK(r.info.reason[0] == env::Termination::fall);
+    CHECK(r.info.terminated[0] == 1);
+    CHECK(r.info.truncated[0] == 0);
+    CHECK(r.task.episode_steps(0) == 0);  // reset inside step
+  }
+  SECTION("base below the height limit is a fall") {
+    Rig r(c);
+    place(r, 0, pose_at(1.0, 4.0, 0.25));
+    r.step(MatX<double>::Zero(12, 1));
+    CHECK(r.info.reason[0] == env::Termination::fall);
+    CHECK(r.info.terminated[0] == 1);
+  }
+  SECTION("crossing the goal line is success") {
+    Rig r(c);
+    const double gx = r.task.world().tiles()[std::size_t(r.task.tile_of(0))].goal.x;
+    place(r, 0, pose_at(gx + 0.05, 4.0 + r.task.world().tiles()[std::size_t(r.task.tile_of(0))]
+                                             .origin.y(), 0.9));
+    r.step(MatX<double>::Zero(12, 1));
+    CHECK(r.info.reason[0] == env::Termination::goal_reached);
+    CHECK(r.info.terminated[0] == 1);
+    CHECK(r.info.goal_distance(0) > 0);
+  }
+  SECTION("the time limit truncates at exactly its step") {
+    Rig r(c);
+    REQUIRE(r.task.max_episode_steps() == 10);
+    for (int k = 1; k < 10; ++k) {
+      r.hold(1);
+      REQUIRE(r.info.reason[0] == env::Termination::none);
+      CHECK(r.info.episode_time(0) == Approx(0.02 * k));
+    }
+    r.hold(1);
+    CHECK(r.info.reason[0] == env::Termination::time_out);
+    CHECK(r.info.truncated[0] == 1);
+    CHECK(r.info.terminated[0] == 0);
+    CHECK(r.info.episode_time(0) == Approx(0.2));
+  }
+}
+
+namespace {
+
+// the reference sim with a switch that flags env 0 as blown up
+struct FlakySim : sim::ReferenceSim {
+  using sim::ReferenceSim::ReferenceSim;
+  std::vector<std::uint8_t> flags;
+  bool blow = false;
+  void step(const ConstMatRef<double>& t) { sim::ReferenceSim::step(t); }
+  std::span<const std::uint8_t> blown_up() const {
+    const auto base = sim::ReferenceSim::blown_up();
+    auto& f = const_cast<std::vector<std::uint8_t>&>(flags);
+    f.assign(base.begin(), base.end());
+    if (blow) f[0] = 1;
+    return f;
+  }
+};
+static_assert(env::RobotSim<FlakySim>);
+
+}  // namespace
+
+TEST_CASE("terminations: the sim's blow-up flag ends the episode", "[env]") {
+  env::Config c = small_config(2);
+  FlakySim s(g1(), sim::ReferenceSimConfig{2, 4, 1});
+  env::LocomotionTask<FlakySim, double> task(c, s);
+  env::Observations<double> obs;
+  env::StepInfo<double> info;
+  task.reset_all(obs);
+  s.blow = true;
+  task.step(MatX<double>::Zero(12, 2), obs, info);
+  CHECK(info.reason[0] == env::Termination::blow_up);
+  CHECK(info.terminated[0] == 1);
+  CHECK(info.reason[1] == env::Termination::none);
+}
+
+TEST_CASE("curriculum: up on good scores, down on poor ones", "[env]") {
+  env::Config c = small_config(4);
+  c.termination.episode_length = 0.2;
+  c.randomization.push = false;
+  SECTION("standing commands tracked: every env moves up (or re-spreads from the top)") {
+    c.command.standing_share = 1.0;
+    Rig r(c);
+    std::vector<int> before;
+    for (Index e = 0; e < 4; ++e) before.push_back(r.task.level(e));
+    r.hold(10);
+    for (Index e = 0; e < 4; ++e) {
+      REQUIRE(r.info.reason[std::size_t(e)] == env::Termination::time_out);
+      CHECK(r.info.episode_xy_tracking(e) > 0.75);
+      CHECK(r.info.episode_yaw_tracking(e) > 0.5);
+      if (before[std::size_t(e)] == 0) CHECK(r.task.level(e) == 1);
+      CHECK(r.info.terrain_level(e) == r.task.level(e));
+    }
+  }
+  SECTION("a 1 m/s command not followed: every env moves down (clamped at 0)") {
+    c.command.standing_share = 0.0;
+    c.command.vx_lo = c.command.vx_hi = 1.0;
+    c.command.vy_lo = c.command.vy_hi = 0.0;
+    Rig r(c);
+    std::vector<int> before;
+    for (Index e = 0; e < 4; ++e) before.push_back(r.task.level(e));
+    r.hold(10);
+    for (Index e = 0; e < 4; ++e) {
+      CHECK(r.info.episode_xy_tracking(e) < 0.5);
+      CHECK(r.task.level(e) == std::max(0, before[std::size_t(e)] - 1));
+    }
+  }
+}
+
+TEST_CASE("domain randomisation: on in training, off in evaluation", "[env]") {
+  env::Config c = small_config(4);
+  c.randomization.push_interval = 0.04;
+  {
+    Rig r(c);
+    for (Index e = 0; e < 4; ++e) {
+      CHECK(r.task.friction_of(e) >= 0.1);
+      CHECK(r.task.friction_of(e) <= 1.25);
+      CHECK(r.task.added_mass_of(e) >= -1.0);
+      CHECK(r.task.added_mass_of(e) <= 3.0);
+      CHECK(r.sim.model(e).bodies[0].inertia.mass ==
+            Approx(g1().model.bodies[0].inertia.mass + r.task.added_mass_of(e)));
+    }
+    r.hold(2);
+    CHECK(r.task.pushes() == 4);
+  }
+  env::Config e = env::evaluation_config(terrain::Tier::easy, terrain::TerrainClass::stairs, c);
+  e.num_envs = 4;
+  Rig r(e);
+  CHECK(r.task.config().termination.episode_length == 45.0);
+  CHECK(r.task.max_episode_steps() == 2250);
+  r.hold(2);
+  CHECK(r.task.pushes() == 0);
+  for (Index k = 0; k < 4; ++k) {
+    CHECK(std::isnan(r.task.friction_of(k)));
+    CHECK(r.sim.model(k).bodies[0].inertia.mass == g1().model.bodies[0].inertia.mass);
+  }
+  CHECK(r.task.world().tiles().size() == 1);
+}
+
+TEST_CASE("determinism: the same seed gives the same run on 1 and 2 threads", "[env]") {
+  auto run = [](int threads) {
+    env::Config c = small_config(4, threads);
+    c.termination.episode_length = 0.1;
+    c.randomization.push_interval = 0.06;
+    c.action.noise_std = 0.05;
+    Rig r(c, threads);
+    core::Rng rng(3);
+    MatX<double> a(12, 4), out(210 + 576 + 30 + 1, 4 * 0 + 4);
+    MatX<double> trace = MatX<double>::Zero(1, 4);
+    for (int k = 0; k < 12; ++k) {
+      for (Index i = 0; i < a.size(); ++i) a.data()[i] = 0.3 * rng.normal<double>();
+      r.step(a);
+      trace += r.info.reward;
+    }
+    out << r.obs.proprio, r.obs.depth, r.obs.amp_state, trace;
+    return out;
+  };
+  const MatX<double> one = run(1), two = run(2);
+  CHECK(one == two);
+}
+
+TEST_CASE("logs: per-term episode sums add up to the episode's reward", "[env]") {
+  env::Config c = small_config(2);
+  c.termination.episode_length = 0.3;
+  Rig r(c);
+  RowVecX<double> total = RowVecX<double>::Zero(2);
+  for (int k = 0; k < 15; ++k) {
+    r.hold(1);
+    total += r.info.reward;
+  }
+  REQUIRE(r.info.reason[0] == env::Termination::time_out);
+  REQUIRE(r.info.term_names.size() == std::size_t(r.info.episode_term_sums.rows()));
+  CHECK(r.info.term_names.front() == "tracking_lin_vel");
+  for (Index e = 0; e < 2; ++e)
+    CHECK(r.info.episode_term_sums.col(e).sum() == Approx(total(e)).epsilon(1e-9));
+}
+
+TEST_CASE("measurements: base, feet, power and AMP transition are filled", "[env]") {
+  Rig r(small_config(1));
+  const MatX<double> amp0 = r.obs.amp_state;
+  r.hold(1);
+  CHECK(r.info.base_position.col(0).isApprox(r.sim.base_position().col(0)));
+  const Index lf = env::body_index(r.sim, "left_ankle_roll_link");
+  CHECK(r.info.foot_position.col(0).head(3).isApprox(r.sim.body_positions().col(0).segment(
+      3 * lf, 3)));
+  double power = 0;
+  for (int j = 0; j < 12; ++j)
+    power += std::abs(r.sim.joint_torque()(j, 0) * r.sim.joint_vel()(j, 0));
+  CHECK(r.info.mechanical_power(0) == Approx(power));
+  CHECK(r.info.amp_transition.col(0).head(30).isApprox(amp0.col(0)));
+  CHECK(r.info.amp_transition.col(0).tail(30).isApprox(r.obs.amp_state.col(0)));
+  CHECK(r.info.torque_ratio(0) > 0);
+}
+
+TEST_CASE("config: bad fields are named", "[env]") {
+  env::Config c = small_config(1);
+  c.command.standing_share = 1.5;
+  CHECK_THROWS_WITH(env::validate(c), Catch::Contains("standing_share"));
+  c = small_config(1);
+  c.robot.vel_limit.pop_back();
+  CHECK_THROWS_WITH(env::validate(c), Catch::Contains("robot limits"));
+  c = small_config(1);
+  c.schedule = "hills";
+  CHECK_THROWS_WITH(env::validate(c), Catch::Contains("schedule"));
+  c = small_config(3);
+  sim::ReferenceSim s(g1(), sim::ReferenceSimConfig{2, 4, 1});
+  CHECK_THROWS_WITH((env::LocomotionTask<sim::ReferenceSim>(c, s)), Catch::Contains("num_envs"));
+}
