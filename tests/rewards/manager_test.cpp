@@ -273,3 +273,26 @@ TEST_CASE("inputs are validated at the boundary, naming the member", "[rewards][
   CHECK_THROWS_WITH(stones.compute(six, total),
                     Catch::Contains("hip_deviation: joint index 7 out of range for 6 joints"));
 }
+
+TEST_CASE("make_step_inputs sizes every member and leaves the model constants to the task",
+          "[rewards][manager]") {
+  auto in = make_step_inputs<float>({.envs = 8, .joints = 12, .regions = 5, .stones = 6});
+  CHECK(in.tread_ratio.rows() == 10);
+  CHECK(in.stone_plateau_ratio.rows() == 12);
+  CHECK((in.stone_lane.array() == -2.0f).all());
+  CHECK_THROWS_WITH(require_inputs(in), Catch::Contains("default_joint_pos: expected 12 x 1"));
+  in.default_joint_pos = VecX<float>::Zero(12);
+  in.joint_pos_lower = VecX<float>::Constant(12, -1);
+  in.joint_pos_upper = VecX<float>::Constant(12, 1);
+  in.joint_vel_limit = VecX<float>::Constant(12, 10);
+  CHECK_THROWS_WITH(require_inputs(in), Catch::Contains("torque_limit"));
+  in.torque_limit = VecX<float>::Constant(12, 88);
+  CHECK_NOTHROW(require_inputs(in));
+  RewardManager<float> m({}, stones_schedule(), 8);
+  RowVecX<float> total(8);
+  m.compute(in, total);
+  // standing still as commanded: perfect tracking; every stone is padding, none pays
+  CHECK(m.values().row(m.row_of("stone_top_contact")).isZero());
+  CHECK(m.values().row(m.row_of("tracking_lin_vel")).isOnes());
+  CHECK_THROWS_AS(make_step_inputs<float>({.envs = 0}), Error);
+}

@@ -77,6 +77,66 @@ struct StepInputs {
   S dt = S(0.02);  ///< control period Δt (s); 50 Hz in the paper
 };
 
+/// The dimensions of a batch of step inputs.
+struct InputSizes {
+  Index envs = 1;      ///< N
+  Index joints = 12;   ///< J (the 12-DoF G1)
+  Index actions = 12;  ///< A
+  Index regions = 0;   ///< R, tread regions per env (padding: depth 0)
+  Index stones = 0;    ///< M, stone tops per env (padding: lane −2)
+};
+
+/// Step inputs with every per-step member sized and zero (upright: projected gravities
+/// (0, 0, −1); no contact; lanes −2 i.e. padding; Δt = 0.02 s). The per-joint model constants
+/// (`default_joint_pos`, limits) are left empty on purpose: the task must fill them, and
+/// `require_inputs` names any it forgot. Allocates; call once and refill in place.
+template <Scalar S>
+StepInputs<S> make_step_inputs(const InputSizes& sz) {
+  WMLOCO_REQUIRE(sz.envs > 0, "InputSizes.envs must be > 0, got ", sz.envs);
+  WMLOCO_REQUIRE(sz.joints >= 0 && sz.actions >= 0 && sz.regions >= 0 && sz.stones >= 0,
+                 "InputSizes: negative size (joints ", sz.joints, ", actions ", sz.actions,
+                 ", regions ", sz.regions, ", stones ", sz.stones, ")");
+  const Index n = sz.envs;
+  const auto zero = [n](Index rows) { return MatX<S>::Zero(rows, n); };
+  StepInputs<S> in;
+  in.base_lin_vel = zero(3);
+  in.base_ang_vel = zero(3);
+  in.projected_gravity = zero(3);
+  in.projected_gravity.row(2).setConstant(S(-1));
+  in.torso_projected_gravity = in.projected_gravity;
+  in.base_yaw = zero(1);
+  in.target_heading = zero(1);
+  in.command = zero(3);
+  in.joint_pos = zero(sz.joints);
+  in.joint_vel = zero(sz.joints);
+  in.joint_vel_prev = zero(sz.joints);
+  in.joint_torque = zero(sz.joints);
+  in.action = zero(sz.actions);
+  in.prev_action = zero(sz.actions);
+  in.foot_contact = zero(2);
+  in.foot_force = zero(2);
+  in.foot_vel = zero(6);
+  in.foot_projected_gravity = zero(6);
+  in.foot_projected_gravity.row(2).setConstant(S(-1));
+  in.foot_projected_gravity.row(5).setConstant(S(-1));
+  in.foot_support_ratio = zero(2);
+  in.foot_pos = zero(6);
+  in.boundary_points = zero(1);
+  in.riser_points = zero(1);
+  in.tread_ratio = zero(2 * sz.regions);
+  in.tread_depth = zero(sz.regions);
+  in.stone_ratio = zero(2 * sz.stones);
+  in.stone_plateau_ratio = zero(2 * sz.stones);
+  in.stone_lane = MatX<S>::Constant(sz.stones, n, S(-2));
+  in.pillar_contacts = zero(1);
+  in.undesired_contacts = zero(1);
+  in.terminated = zero(1);
+  in.timed_out = zero(1);
+  in.episode_time = zero(1);
+  in.dt = S(0.02);
+  return in;
+}
+
 /// Number of envs of a step (the columns of the command).
 template <Scalar S>
 Index num_envs(const StepInputs<S>& in) {
