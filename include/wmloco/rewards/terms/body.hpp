@@ -124,8 +124,9 @@ struct UpperBodyFreeze {
   /// Validates the joint indices against J.
   void check(const StepInputs<S>& in) const {
     for (const Index k : joints)
-      WMLOCO_REQUIRE(k >= 0 && k < in.joint_pos.rows(), "reward term upper_body_freeze: joint index ",
-                     k, " out of range for ", in.joint_pos.rows(), " joints");
+      WMLOCO_REQUIRE(k >= 0 && k < in.joint_pos.rows(),
+                     "reward term upper_body_freeze: joint index ", k, " out of range for ",
+                     in.joint_pos.rows(), " joints");
   }
   void evaluate(const StepInputs<S>& in, Eigen::Ref<RowVecX<S>> out) const {
     for (Index j = 0; j < out.size(); ++j) {
