@@ -22,12 +22,13 @@ struct Script {
   std::function<void(int, eval::StepSample&)> shape = [](int, eval::StepSample&) {};
 };
 
-class FakeEnv {
+template <Scalar S>
+class FakeEnvT {
  public:
-  using Scalar = double;
+  using Scalar = S;
   static constexpr double dt = 0.02, mass = 35.0;
 
-  explicit FakeEnv(std::vector<std::vector<Script>> scripts) : scripts_(std::move(scripts)) {
+  explicit FakeEnvT(std::vector<std::vector<Script>> scripts) : scripts_(std::move(scripts)) {
     spec_.action = 2;
     spec_.proprio = 3;
     spec_.control_dt = dt;
@@ -37,15 +38,15 @@ class FakeEnv {
   Index num_envs() const { return Index(scripts_.size()); }
   env::ObservationSpec spec() const { return spec_; }
 
-  void reset_all(env::Observations<double>& obs) {
-    obs = env::Observations<double>::zeros(spec_, num_envs());
+  void reset_all(env::Observations<S>& obs) {
+    obs = env::Observations<S>::zeros(spec_, num_envs());
     episode_.assign(scripts_.size(), 0);
     step_.assign(scripts_.size(), 0);
     ++resets;
   }
 
-  void step(const MatX<double>& actions, env::Observations<double>& obs,
-            env::StepInfo<double>& info) {
+  void step(const MatX<S>& actions, env::Observations<S>& obs,
+            env::StepInfo<S>& info) {
     const Index n = num_envs();
     if (actions.cols() != n) throw std::logic_error("FakeEnv: actions must have N columns");
     resize(info, n);
@@ -86,21 +87,21 @@ class FakeEnv {
   int resets = 0;
 
  private:
-  static void resize(env::StepInfo<double>& info, Index n) {
-    info.reward = RowVecX<double>::Zero(n);
+  static void resize(env::StepInfo<S>& info, Index n) {
+    info.reward = RowVecX<S>::Zero(n);
     info.terminated.assign(std::size_t(n), 0);
     info.truncated.assign(std::size_t(n), 0);
     info.reason.assign(std::size_t(n), env::Termination::none);
-    info.base_position = MatX<double>::Zero(3, n);
-    info.goal_distance = RowVecX<double>::Zero(n);
-    info.episode_time = RowVecX<double>::Zero(n);
-    info.foot_contact = MatX<double>::Zero(2, n);
-    info.foot_position = MatX<double>::Zero(6, n);
-    info.mechanical_power = RowVecX<double>::Zero(n);
-    info.pelvis_acceleration = RowVecX<double>::Zero(n);
-    info.action_rate = RowVecX<double>::Zero(n);
-    info.torque_ratio = RowVecX<double>::Zero(n);
-    info.illegal_foot_points = RowVecX<double>::Zero(n);
+    info.base_position = MatX<S>::Zero(3, n);
+    info.goal_distance = RowVecX<S>::Zero(n);
+    info.episode_time = RowVecX<S>::Zero(n);
+    info.foot_contact = MatX<S>::Zero(2, n);
+    info.foot_position = MatX<S>::Zero(6, n);
+    info.mechanical_power = RowVecX<S>::Zero(n);
+    info.pelvis_acceleration = RowVecX<S>::Zero(n);
+    info.action_rate = RowVecX<S>::Zero(n);
+    info.torque_ratio = RowVecX<S>::Zero(n);
+    info.illegal_foot_points = RowVecX<S>::Zero(n);
   }
 
   std::vector<std::vector<Script>> scripts_;
@@ -109,9 +110,12 @@ class FakeEnv {
   std::vector<int> step_;
 };
 
+using FakeEnv = FakeEnvT<double>;
+
 /// Zero actions; records every reset call.
-struct ZeroPolicy {
-  void act(const env::Observations<double>& obs, MatX<double>& actions) {
+template <Scalar S>
+struct ZeroPolicyT {
+  void act(const env::Observations<S>& obs, MatX<S>& actions) {
     actions.setZero(2, obs.command.cols());
     ++acts;
   }
@@ -120,8 +124,10 @@ struct ZeroPolicy {
   std::vector<std::vector<Index>> resets;
 };
 
-static_assert(env::Env<FakeEnv>);
-static_assert(env::Policy<ZeroPolicy, double>);
+using ZeroPolicy = ZeroPolicyT<double>;
+
+static_assert(env::Env<FakeEnv> && env::Env<FakeEnvT<float>>);
+static_assert(env::Policy<ZeroPolicy, double> && env::Policy<ZeroPolicyT<float>, float>);
 
 /// An episode moving toward the goal at `speed` [m/s] from 10 m before it, ending at `steps`.
 inline Script walk(int steps, env::Termination end, double speed) {

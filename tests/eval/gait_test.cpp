@@ -120,3 +120,16 @@ TEST_CASE("the gait segment ends at the decision; failed episodes stay out of th
   CHECK(c.gait.value(paper::GaitMetric::torque_ratio) == Approx(0.5));
   CHECK(c.gait.value(paper::GaitMetric::stride_length) == Approx(0.5));
 }
+
+TEST_CASE("evaluate_setting runs and summarises one setting", "[eval]") {
+  FakeEnv e({{stair_walk(1000, Termination::goal_reached)}, {stair_walk(300, Termination::fall)}});
+  ZeroPolicy p;
+  const CellKey key{Method::ppo, TerrainClass::stairs, Tier::medium};
+  const CellSummary c = evaluate_setting(key, smoke(4), e, p);
+  CHECK(c.key == key);
+  CHECK(c.episodes == 4);
+  CHECK(c.successes == 2);
+  CHECK(c.count(Outcome::fall) == 2);
+  CHECK(c.gait.episodes == 2);
+  CHECK(c.gait.value(paper::GaitMetric::steps_per_m) == Approx(39 / (base_x(999) - base_x(0))));
+}

@@ -209,3 +209,14 @@ TEST_CASE("kept episodes follow the (ordinal, env) order, not finish order", "[e
     CHECK(r2[i].end_time_s == r[i].end_time_s);
   }
 }
+
+TEST_CASE("a float env is classified like a double one", "[eval]") {
+  for (double t : {44.9, 45.0, 45.1}) {
+    test::FakeEnvT<float> e({{cross_at(t)}});
+    test::ZeroPolicyT<float> p;
+    const EpisodeRecord f = run_protocol(one_episode(), e, p)[0];
+    const EpisodeRecord d = run_one(cross_at(t));
+    CHECK(f.outcome == d.outcome);
+    CHECK(f.end_time_s == Approx(d.end_time_s).epsilon(1e-6));
+  }
+}

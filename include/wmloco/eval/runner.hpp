@@ -15,6 +15,7 @@
 #include <wmloco/env/interface.hpp>
 #include <wmloco/eval/episode.hpp>
 #include <wmloco/eval/protocol.hpp>
+#include <wmloco/eval/report.hpp>
 
 namespace wmloco::eval {
 
@@ -84,7 +85,8 @@ std::vector<EpisodeRecord> run_protocol(const ProtocolConfig& cfg, E& environmen
       if (ordinal[u] < episodes_of_env(count, n, j) && tr.observe(cfg, spec.control_dt,
                                                                     spec.robot_mass, s)) {
         WMLOCO_REQUIRE(!tr.truncated_early(), "eval: env ", j,
-                       " ended an episode by its own time limit at t = ", s.episode_time,
+                       " ended an episode by time_out (or with no reason) at t = ",
+                       s.episode_time,
                        " s, before the protocol's time_limit_s = ", cfg.time_limit_s,
                        " s: configure the env's episode length >= the protocol's");
         EpisodeRecord& r = records[static_cast<std::size_t>(ordinal[u] * n + j)];
@@ -102,6 +104,14 @@ std::vector<EpisodeRecord> run_protocol(const ProtocolConfig& cfg, E& environmen
     if (!ended.empty() && remaining > 0) policy.reset(ended);
   }
   return records;
+}
+
+/// Runs one setting and summarises it: `summarize(key, run_protocol(cfg, env, policy))`.
+template <env::Env E, class P>
+  requires env::Policy<P, typename E::Scalar>
+CellSummary evaluate_setting(const CellKey& key, const ProtocolConfig& cfg, E& environment,
+                             P& policy) {
+  return summarize(key, run_protocol(cfg, environment, policy));
 }
 
 }  // namespace wmloco::eval
