@@ -93,7 +93,7 @@ TEST_CASE("normalised energy of constant power is P·T / (m·g·d)", "[eval]") {
   CHECK(f.gait.normalised_energy == Approx(expected / 3));
 }
 
-TEST_CASE("the gait segment ends at the decision; failed episodes stay out of the means",
+TEST_CASE("the gait segment ends at the decision and failed episodes stay out of the means",
           "[eval]") {
   // an env that keeps walking past the goal: only the steps up to the crossing count
   FakeEnv past({{stair_walk(2000, Termination::time_out)}});
