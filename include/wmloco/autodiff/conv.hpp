@@ -172,8 +172,10 @@ struct ConvSaved {
 };
 
 template <Scalar S>
-const ConvSaved& saved(const Node<S>& n) {
-  return *reinterpret_cast<const ConvSaved*>(n.aux);
+ConvSaved saved(const Node<S>& n) {
+  ConvSaved s{};
+  std::memcpy(&s, static_cast<const void*>(n.aux), sizeof(ConvSaved));
+  return s;
 }
 
 /// aux = [ConvSaved | patches chunk·grid × patch | grid-major chunk·grid × grid_channels]
