@@ -1,7 +1,11 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <string_view>
+#include <tuple>
+#include <utility>
 
+#include <wmloco/rewards/concepts.hpp>
 #include <wmloco/rewards/terms.hpp>
 
 #include "rewards/make_inputs.hpp"
@@ -319,4 +323,31 @@ TEST_CASE("contact counts, force cap and termination", "[rewards]") {
   CHECK(r[0] == 1.0);
   CHECK(r[1] == 0.0);  // a time-out is not a failure
   CHECK(r[2] == 0.0);
+}
+
+namespace {
+// the minimal term the concept admits
+struct TermArchetype {
+  static constexpr std::string_view name = "archetype";
+  void evaluate(const StepInputs<double>&, Eigen::Ref<RowVecX<double>>) {}
+};
+struct NotATerm {
+  static constexpr std::string_view name = "nothing";
+};
+template <class Tuple, std::size_t... I>
+constexpr int count_stateful(std::index_sequence<I...>) {
+  return (int(StatefulRewardTerm<std::tuple_element_t<I, Tuple>, double>) + ...);
+}
+}  // namespace
+
+TEST_CASE("the term concepts admit exactly what they promise", "[rewards]") {
+  STATIC_REQUIRE(RewardTerm<TermArchetype, double>);
+  STATIC_REQUIRE_FALSE(RewardTerm<NotATerm, double>);
+  STATIC_REQUIRE_FALSE(StatefulRewardTerm<TermArchetype, double>);
+  STATIC_REQUIRE(StatefulRewardTerm<StairTreadSequence<double>, double>);
+  STATIC_REQUIRE(StatefulRewardTerm<StoneTopContact<double>, double>);
+  STATIC_REQUIRE(StatefulRewardTerm<FeetAirTime<double>, double>);
+  STATIC_REQUIRE(StatefulRewardTerm<NoProgress<double>, double>);
+  // those four are the only terms with per-env state
+  STATIC_REQUIRE(count_stateful<AllTerms<double>>(std::make_index_sequence<num_terms>{}) == 4);
 }
