@@ -1,5 +1,6 @@
 #pragma once
 /// \file The agents (WM-LOCO and the PPO baseline): model, collection, joint update.
 #include <wmloco/agent/agent.hpp>
+#include <wmloco/agent/checkpoint.hpp>
 #include <wmloco/agent/config.hpp>
 #include <wmloco/agent/update.hpp>

@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <filesystem>
 
 #include <wmloco/agent.hpp>
 
@@ -225,4 +226,53 @@ TEST_CASE("non-finite inputs stop with a diagnosis", "[agent][errors]") {
   bad = tiny(agent::Method::wmloco);
   bad.ppo.gamma = 2;
   CHECK_THROWS_WITH(agent::make_model<float>(bad), Catch::Contains("ppo.gamma"));
+}
+
+TEST_CASE("a checkpoint restores the exact training state; another architecture is refused",
+          "[agent][checkpoint]") {
+  const auto dir = std::filesystem::temp_directory_path() / "wmloco_agent_checkpoint_test";
+  std::filesystem::remove_all(dir);
+  amp::MotionLibrary small;
+  small.state_size = 3;
+  small.fps = {50};
+  small.states = {amp::make_library({amp::make_walking_clip()}).states[0].topRows(3)};
+  auto run = [&](agent::Model<float>& m, agent::Trainer<float>& tr, int iterations,
+                 std::uint64_t data_seed) {
+    core::Rng rng(data_seed);
+    auto r = agent::make_rollout(m, 4);
+    for (int i = 0; i < iterations; ++i) {
+      collect(m, tr, r, 4, rng);
+      agent::update(m, tr, r, &small, 0.02);
+    }
+  };
+  // two straight iterations vs one, save, load into a fresh model, one more
+  auto a = agent::make_model<float>(tiny(agent::Method::wmloco));
+  auto ta = agent::make_trainer(a, 4);
+  run(a, ta, 1, 10);
+  run(a, ta, 1, 11);
+  auto b = agent::make_model<float>(tiny(agent::Method::wmloco));
+  auto tb = agent::make_trainer(b, 4);
+  run(b, tb, 1, 10);
+  agent::save_checkpoint(dir.string(), b, tb);
+  auto c = agent::make_model<float>(tiny(agent::Method::wmloco));
+  auto tc = agent::make_trainer(c, 4);
+  agent::load_checkpoint(dir.string(), c, tc);
+  run(c, tc, 1, 11);
+  CHECK(c.arena.values() == a.arena.values());
+  CHECK(c.amp_arena.values() == a.amp_arena.values());
+  CHECK(tc.adam.lr == ta.adam.lr);
+  CHECK(tc.iteration == 2);
+  CHECK(tc.rng.state() == ta.rng.state());
+  // the baseline cannot load a WM-LOCO checkpoint; a larger network neither
+  auto p = agent::make_model<float>(tiny(agent::Method::ppo));
+  auto tp = agent::make_trainer(p, 4);
+  CHECK_THROWS_WITH(agent::load_checkpoint(dir.string(), p, tp), Catch::Contains("method 'wmloco'"));
+  auto wide_cfg = tiny(agent::Method::wmloco);
+  wide_cfg.proprio_embed = 9;
+  auto w = agent::make_model<float>(wide_cfg);
+  auto tw = agent::make_trainer(w, 4);
+  const VecX<float> before = w.arena.values();
+  CHECK_THROWS_AS(agent::load_checkpoint(dir.string(), w, tw), Error);
+  CHECK(w.arena.values() == before);  // nothing half-loaded
+  std::filesystem::remove_all(dir);
 }

@@ -1,0 +1,168 @@
+#pragma once
+/// \file Checkpoints: everything a resumed run needs — the model's weights, both optimisers'
+/// moments and steps, the current (adapted) learning rate, the normalisers, the envs' recurrent
+/// state, the trainer's RNG and the iteration.
+///
+/// Two files in a directory, each written atomically (temp file + rename):
+/// - `tensors.bin`: every tensor, in the weight-file format of nn/serialize.hpp, with the
+///   iteration as its counter; loading checks every name and shape, so a checkpoint of another
+///   architecture (or method) is refused with the first tensor that differs;
+/// - `state.json`: the integers and doubles (iteration, learning rate, Adam steps, normaliser
+///   counts, the RNG state as decimal strings) and the method; `load` checks that both files
+///   belong to the same iteration.
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <wmloco/agent/update.hpp>
+#include <wmloco/core/json.hpp>
+#include <wmloco/nn/serialize.hpp>
+
+namespace wmloco::agent {
+
+namespace detail {
+
+template <Scalar S>
+void add_arena(std::vector<nn::TensorView<S>>& v, const std::string& prefix,
+               nn::ParamArena<S>& arena) {
+  for (auto t : nn::tensor_views(arena)) {
+    t.name = prefix + t.name;
+    v.push_back(t);
+  }
+}
+template <Scalar S>
+void add(std::vector<nn::TensorView<S>>& v, const std::string& name, MatX<S>& m) {
+  if (m.size() > 0) v.push_back({name, m.rows(), m.cols(), m.data()});
+}
+template <Scalar S>
+void add(std::vector<nn::TensorView<S>>& v, const std::string& name, VecX<S>& m) {
+  if (m.size() > 0) v.push_back({name, m.size(), 1, m.data()});
+}
+
+template <Scalar S>
+std::vector<nn::TensorView<S>> checkpoint_tensors(Model<S>& m, Trainer<S>& tr) {
+  std::vector<nn::TensorView<S>> v;
+  add_arena(v, "model/", m.arena);
+  add(v, "adam/m", tr.adam_state.m);
+  add(v, "adam/v", tr.adam_state.v);
+  add(v, "normalizer/proprio/mean", m.proprio_normalizer.mean);
+  add(v, "normalizer/proprio/var", m.proprio_normalizer.var);
+  if (m.cfg.use_amp) {
+    add_arena(v, "amp/", m.amp_arena);
+    add(v, "amp_adam/m", tr.amp_adam_state.m);
+    add(v, "amp_adam/v", tr.amp_adam_state.v);
+    add(v, "normalizer/amp/mean", m.discriminator.normalizer.mean);
+    add(v, "normalizer/amp/var", m.discriminator.normalizer.var);
+  }
+  add(v, "actor/deter", tr.actor.world_model.deter);
+  add(v, "actor/stoch", tr.actor.world_model.stoch);
+  add(v, "actor/prev_action", tr.actor.prev_action);
+  add(v, "actor/start", tr.start);
+  add(v, "actor/last_reward", tr.last_reward);
+  return v;
+}
+
+inline core::Json rng_json(const core::Rng::State& s) {
+  auto j = core::Json::object();
+  j.set("key", std::to_string(s.key));
+  j.set("counter", std::to_string(s.counter));
+  j.set("used", static_cast<unsigned>(s.used));
+  auto block = core::Json::array();
+  for (auto b : s.block) block.push_back(static_cast<unsigned long>(b));
+  j.set("block", block);
+  return j;
+}
+
+inline core::Rng::State rng_state(const core::Json& j) {
+  core::Rng::State s;
+  s.key = std::stoull(j.at("key").as_string("state.rng.key"));
+  s.counter = std::stoull(j.at("counter").as_string("state.rng.counter"));
+  s.used = static_cast<std::uint32_t>(j.at("used").as_int("state.rng.used"));
+  const auto& block = j.at("block").as_array("state.rng.block");
+  WMLOCO_REQUIRE(block.size() == 4, "state.rng.block must have 4 entries, got ", block.size());
+  for (std::size_t i = 0; i < 4; ++i)
+    s.block[i] = static_cast<std::uint32_t>(block[i].as_int("state.rng.block[i]"));
+  return s;
+}
+
+}  // namespace detail
+
+/// Writes the checkpoint into `dir` (created if needed).
+template <Scalar S>
+void save_checkpoint(const std::string& dir, Model<S>& m, Trainer<S>& tr) {
+  std::filesystem::create_directories(dir);
+  nn::save_tensors(dir + "/tensors.bin", detail::checkpoint_tensors(m, tr),
+                   static_cast<std::uint64_t>(tr.iteration));
+  auto j = core::Json::object();
+  j.set("format", "wmloco-checkpoint v1");
+  j.set("method", name_of(m.cfg.method));
+  j.set("iteration", static_cast<long long>(tr.iteration));
+  j.set("learning_rate", tr.adam.lr);
+  j.set("adam_step", static_cast<long long>(tr.adam_state.step));
+  j.set("amp_adam_step", static_cast<long long>(tr.amp_adam_state.step));
+  j.set("proprio_normalizer_count", m.proprio_normalizer.count);
+  j.set("amp_normalizer_count", m.discriminator.normalizer.count);
+  j.set("rng", detail::rng_json(tr.rng.state()));
+  const std::string path = dir + "/state.json", tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::trunc);
+    WMLOCO_REQUIRE(f.good(), "cannot open '", tmp, "' for writing");
+    f << j.dump(2) << "\n";
+    WMLOCO_REQUIRE(f.good(), "writing '", tmp, "' failed");
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  WMLOCO_REQUIRE(!ec, "cannot rename '", tmp, "' to '", path, "': ", ec.message());
+}
+
+/// Restores a checkpoint written by `save_checkpoint` into a model and trainer built with the
+/// same configuration (same method, sizes and env count); throws `wmloco::Error` naming what
+/// differs, before changing anything it cannot restore completely.
+template <Scalar S>
+void load_checkpoint(const std::string& dir, Model<S>& m, Trainer<S>& tr) {
+  const std::string json_path = dir + "/state.json";
+  std::ifstream f(json_path);
+  WMLOCO_REQUIRE(f.good(), "cannot open checkpoint state '", json_path, "'");
+  std::stringstream text;
+  text << f.rdbuf();
+  const auto j = core::Json::parse(text.str());
+  WMLOCO_REQUIRE(j.at("format").as_string("format") == "wmloco-checkpoint v1", json_path,
+                 ": not a wmloco-checkpoint v1 file");
+  const auto method = j.at("method").as_string("method");
+  WMLOCO_REQUIRE(method == name_of(m.cfg.method), json_path, ": a checkpoint of method '", method,
+                 "', but the model is '", name_of(m.cfg.method), "'");
+  // read the tensors into copies first, so a mismatch leaves the model untouched
+  Model<S> m2 = m;
+  Trainer<S> tr2;
+  tr2.adam_state = tr.adam_state;
+  tr2.amp_adam_state = tr.amp_adam_state;
+  tr2.actor = tr.actor;
+  tr2.start = tr.start;
+  tr2.last_reward = tr.last_reward;
+  const auto counter = nn::load_tensors(dir + "/tensors.bin", detail::checkpoint_tensors(m2, tr2));
+  const auto iteration = j.at("iteration").as_int("iteration");
+  WMLOCO_REQUIRE(static_cast<long long>(counter) == iteration, dir,
+                 ": tensors.bin is of iteration ", counter, " but state.json of ", iteration,
+                 " (an interrupted save?)");
+  m.arena = std::move(m2.arena);
+  m.amp_arena = std::move(m2.amp_arena);
+  m.proprio_normalizer = m2.proprio_normalizer;
+  m.discriminator.normalizer = m2.discriminator.normalizer;
+  m.proprio_normalizer.count = j.at("proprio_normalizer_count").as_number("proprio_normalizer_count");
+  m.discriminator.normalizer.count = j.at("amp_normalizer_count").as_number("amp_normalizer_count");
+  tr.adam_state = std::move(tr2.adam_state);
+  tr.amp_adam_state = std::move(tr2.amp_adam_state);
+  tr.adam_state.step = j.at("adam_step").as_int("adam_step");
+  tr.amp_adam_state.step = j.at("amp_adam_step").as_int("amp_adam_step");
+  tr.actor = std::move(tr2.actor);
+  tr.start = std::move(tr2.start);
+  tr.last_reward = std::move(tr2.last_reward);
+  tr.adam.lr = j.at("learning_rate").as_number("learning_rate");
+  tr.rng.set_state(detail::rng_state(j.at("rng")));
+  tr.iteration = iteration;
+}
+
+}  // namespace wmloco::agent
