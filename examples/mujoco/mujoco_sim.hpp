@@ -35,9 +35,16 @@
 
 namespace wmloco::mujoco_example {
 
+/// The repository's G1 MJCF, found from this header's path (examples, tests and benchmarks
+/// compile it by absolute path, with or without WMLOCO_SOURCE_DIR).
+inline std::string default_g1_path() {
+  const std::string here = __FILE__;
+  return here.substr(0, here.rfind("examples/mujoco/")) + "models/unitree_g1/g1_12dof.xml";
+}
+
 /// Robot and batch settings (G1 training defaults of unitree_rl_gym).
 struct MujocoSimConfig {
-  std::string mjcf_path = std::string(WMLOCO_SOURCE_DIR) + "/models/unitree_g1/g1_12dof.xml";
+  std::string mjcf_path = default_g1_path();  ///< the G1 12-DoF MJCF
   Index num_envs = 1;     ///< N
   int decimation = 4;     ///< physics steps per control step
   double dt = 0.005;      ///< physics step [s]
