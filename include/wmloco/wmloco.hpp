@@ -8,4 +8,5 @@
 #include <wmloco/sensors.hpp>
 #include <wmloco/rewards.hpp>
 #include <wmloco/sim.hpp>
+#include <wmloco/env.hpp>
 #include <wmloco/eval.hpp>
