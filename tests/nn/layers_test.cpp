@@ -92,14 +92,17 @@ TEST_CASE("LN-GRU cell gradients (weights, x, h) match central differences", "[n
   nn::ParamArena<double> a;
   const auto g = nn::make_gru(a, "gru", {.input = 3, .deter = 4}, rng);
   perturb(a, rng);
-  // two steps, so the gradient through h is exercised twice
-  require_ok(test::check_layer(
-      a, {random(3, 2, rng), random(4, 2, rng), random(3, 2, rng), random(4, 2, rng)},
-      [&](auto& t, auto v) {
-        const auto h1 = nn::forward(t, a, g, v[0], v[1]);
-        const auto h2 = nn::forward(t, a, g, v[2], h1);
-        return project(t, h2, v[3]);
-      }));
+  // two steps, so the gradient through h is exercised twice; batch 1 takes the rank-1 path
+  for (const Index batch : {1, 2}) {
+    require_ok(test::check_layer(a,
+                                 {random(3, batch, rng), random(4, batch, rng),
+                                  random(3, batch, rng), random(4, batch, rng)},
+                                 [&](auto& t, auto v) {
+                                   const auto h1 = nn::forward(t, a, g, v[0], v[1]);
+                                   const auto h2 = nn::forward(t, a, g, v[2], h1);
+                                   return project(t, h2, v[3]);
+                                 }));
+  }
 }
 
 TEST_CASE("LN-GRU cell follows the DreamerV3 formulation", "[nn][gru]") {

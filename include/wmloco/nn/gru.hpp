@@ -65,8 +65,14 @@ void split_linear_backward(autodiff::Tape<S>& t, std::int32_t self) {
   const ConstMatMap<S> g(n.grad, n.rows, n.cols);
   if (t.requires_grad(w)) {
     auto dw = t.grad(w);
-    dw.leftCols(in).noalias() += g * t.value(x).transpose();
-    dw.rightCols(d).noalias() += g * t.value(h).transpose();
+    if (n.cols == 1) {
+      // a rank-1 update: keeps single-sample steps off Eigen's threaded GEMM path
+      dw.leftCols(in).noalias() += g.col(0) * t.value(x).col(0).transpose();
+      dw.rightCols(d).noalias() += g.col(0) * t.value(h).col(0).transpose();
+    } else {
+      dw.leftCols(in).noalias() += g * t.value(x).transpose();
+      dw.rightCols(d).noalias() += g * t.value(h).transpose();
+    }
   }
   if (t.requires_grad(x)) t.grad(x).noalias() += t.value(w).leftCols(in).transpose() * g;
   if (t.requires_grad(h)) t.grad(h).noalias() += t.value(w).rightCols(d).transpose() * g;
