@@ -75,7 +75,8 @@ struct ContactConfig {
   double margin = 0.005;         ///< contacts are created within this gap [m]
   double erp = 0.2;              ///< fraction of a penetration removed per step
   double regularisation = 1e-4;  ///< constraint softness relative to the Delassus diagonal
-  int iterations = 30;           ///< Gauss-Seidel sweeps
+  int iterations = 30;           ///< maximum Gauss-Seidel sweeps
+  double tolerance = 1e-8;       ///< stop when no impulse changes more than this [N·s]
   int max_contacts = 64;         ///< capacity of the contact buffer per step
 };
 
@@ -202,6 +203,9 @@ struct Data {
     row_bound = VecX<double>::Zero(max_rows);
     row_kind.assign(static_cast<std::size_t>(max_rows), 0);
     row_owner.assign(static_cast<std::size_t>(max_rows), 0);
+    warm_contacts.resize(contacts.size());
+    warm_contact_lambda = VecX<double>::Zero(3 * model.contact.max_contacts);
+    warm_dry_lambda = VecX<double>::Zero(nv);
   }
 
   // state
@@ -249,6 +253,12 @@ struct Data {
   std::vector<int> row_kind;               ///< 0 normal, 1 tangent, 2 limit, 3 dry friction
   std::vector<int> row_owner;              ///< contact index (normal/tangent rows)
   int row_count = 0;                       ///< live rows
+  int solver_sweeps = 0;                   ///< Gauss-Seidel sweeps of the last step
+  // warm start: the last step's impulses, matched by (geom, box) and by joint
+  std::vector<Contact> warm_contacts;      ///< contacts of the previous step
+  int warm_contact_count = 0;              ///< 0 forgets the warm start (e.g. on reset)
+  VecX<double> warm_contact_lambda;        ///< their (normal, t1, t2) impulses
+  VecX<double> warm_dry_lambda;            ///< dry-friction impulse per dof
 };
 
 }  // namespace wmloco::sim

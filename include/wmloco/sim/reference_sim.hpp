@@ -123,6 +123,8 @@ class ReferenceSim {
                 .q_index] = joint_pos(j, i);
       d.v.setZero();
       d.time = 0;
+      d.warm_contact_count = 0;  // a reset env behaves like a fresh one
+      d.warm_dry_lambda.setZero();
       for (auto& f : d.contact_force) f.setZero();
       applied_.col(e).setZero();
       contact_.col(e).setZero();

@@ -87,6 +87,15 @@ inline void build_rows(const Model& model, Data& data, double friction) {
     add_row(data, normal_row, k, gap_target(c.distance, erp, dt), friction);
     add_row(data, tangent_row, k, 0, friction);
     add_row(data, tangent_row, k, 0, friction);
+    data.row_lambda.segment<3>(r).setZero();
+    for (int j = 0; j < data.warm_contact_count; ++j) {
+      Contact& w = data.warm_contacts[static_cast<std::size_t>(j)];
+      if (w.geom == c.geom && w.box == c.box) {
+        data.row_lambda.segment<3>(r) = data.warm_contact_lambda.segment<3>(3 * j);
+        w.geom = -1;  // used
+        break;
+      }
+    }
   }
   const double limit_margin = 0.05;  // rad: rows exist a little before the stop
   for (const Body& b : model.bodies) {
@@ -95,17 +104,20 @@ inline void build_rows(const Model& model, Data& data, double friction) {
     if (b.limited && q - b.lower < limit_margin) {
       data.jac.row(data.row_count).setZero();
       data.jac(data.row_count, b.v_index) = 1;
+      data.row_lambda[data.row_count] = 0;
       add_row(data, limit_row, -1, gap_target(q - b.lower, erp, dt), 0);
     }
     if (b.limited && b.upper - q < limit_margin) {
       data.jac.row(data.row_count).setZero();
       data.jac(data.row_count, b.v_index) = -1;
+      data.row_lambda[data.row_count] = 0;
       add_row(data, limit_row, -1, gap_target(b.upper - q, erp, dt), 0);
     }
     if (b.frictionloss > 0) {
       data.jac.row(data.row_count).setZero();
       data.jac(data.row_count, b.v_index) = 1;
-      add_row(data, dry_friction_row, -1, 0, b.frictionloss * dt);
+      data.row_lambda[data.row_count] = data.warm_dry_lambda[b.v_index];
+      add_row(data, dry_friction_row, b.v_index, 0, b.frictionloss * dt);
     }
   }
 }
@@ -116,15 +128,20 @@ inline void solve_rows(const Model& model, Data& data) {
   auto a = data.delassus.topLeftCorner(m, m);
   auto w = data.row_velocity.head(m);
   auto lambda = data.row_lambda.head(m);
-  lambda.setZero();
+  w.noalias() += a * lambda;  // warm start
   const double reg = model.contact.regularisation;
+  double change = 0;
   const auto apply = [&](int r, double delta) {
     if (delta != 0) {
       w += a.col(r) * delta;
       lambda[r] += delta;
+      change = std::max(change, std::abs(delta));
     }
   };
+  data.solver_sweeps = 0;
   for (int it = 0; it < model.contact.iterations; ++it) {
+    change = 0;
+    ++data.solver_sweeps;
     for (int r = 0; r < m; ++r) {
       const int kind = data.row_kind[static_cast<std::size_t>(r)];
       const double arr = a(r, r) * (1 + reg) + 1e-12;
@@ -156,7 +173,21 @@ inline void solve_rows(const Model& model, Data& data) {
         apply(r, std::clamp(lambda[r] + step, -bound, bound) - lambda[r]);
       }
     }
+    if (change < model.contact.tolerance) break;
   }
+}
+
+// keeps this step's impulses for the next step's warm start
+inline void store_warm_start(Data& data) {
+  data.warm_contact_count = data.contact_count;
+  for (int k = 0; k < data.contact_count; ++k) {
+    data.warm_contacts[static_cast<std::size_t>(k)] = data.contacts[static_cast<std::size_t>(k)];
+    data.warm_contact_lambda.segment<3>(3 * k) = data.row_lambda.segment<3>(3 * k);
+  }
+  data.warm_dry_lambda.setZero();
+  for (int r = 3 * data.contact_count; r < data.row_count; ++r)
+    if (data.row_kind[static_cast<std::size_t>(r)] == dry_friction_row)
+      data.warm_dry_lambda[data.row_owner[static_cast<std::size_t>(r)]] = data.row_lambda[r];
 }
 
 }  // namespace detail
@@ -195,6 +226,7 @@ inline StepStatus step(const Model& model, Data& data, const BoxTerrain& terrain
   detail::build_rows(model, data, friction);
   for (auto& f : data.contact_force) f.setZero();
   const int m = data.row_count;
+  if (m == 0) data.warm_contact_count = 0;
   if (m > 0) {
     auto jac = data.jac.topRows(m);
     auto minv_jt = data.minv_jt.leftCols(m);
@@ -203,6 +235,7 @@ inline StepStatus step(const Model& model, Data& data, const BoxTerrain& terrain
     data.delassus.topLeftCorner(m, m).noalias() = jac * minv_jt;
     data.row_velocity.head(m).noalias() = jac * data.v_free;
     detail::solve_rows(model, data);
+    detail::store_warm_start(data);
     data.v_free.noalias() += minv_jt * data.row_lambda.head(m);
     for (int k = 0; k < data.contact_count; ++k) {
       const Contact& c = data.contacts[static_cast<std::size_t>(k)];
