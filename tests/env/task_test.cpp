@@ -417,3 +417,93 @@ TEST_CASE("config: bad fields are named", "[env]") {
   sim::ReferenceSim s(g1(), sim::ReferenceSimConfig{2, 4, 1});
   CHECK_THROWS_WITH((env::LocomotionTask<sim::ReferenceSim>(c, s)), Catch::Contains("num_envs"));
 }
+
+TEST_CASE("reward inputs: a foot on a stair tread fills that tread's ratio", "[env]") {
+  env::Config c = env::evaluation_config(terrain::Tier::easy, terrain::TerrainClass::stairs);
+  Rig r(c);
+  const auto& tile = r.task.world().tiles()[0];
+  REQUIRE(tile.zones.treads.size() >= 2);
+  const auto& tread = tile.zones.treads[0];
+  place(r, 0, pose_at(tread.rect.center().x() - 0.03, tread.rect.center().y(),
+                      tread.top_z + 0.785));
+  r.hold(10);
+  REQUIRE(r.info.reason[0] == env::Termination::none);
+  const auto& in = r.task.reward_inputs();
+  REQUIRE(in.tread_depth.rows() == Index(tile.zones.treads.size()));
+  CHECK(in.tread_depth(0, 0) == Approx(tread.depth));
+  for (int f = 0; f < 2; ++f) {
+    CHECK(in.foot_contact(f, 0) == 1.0);
+    CHECK(in.tread_ratio(f, 0) > 0.9);   // row 2·0 + f
+    CHECK(in.tread_ratio(2 + f, 0) == 0.0);
+    CHECK(in.foot_support_ratio(f, 0) > 0.9);
+  }
+  CHECK(in.riser_points(0, 0) == 0);
+  CHECK(r.info.illegal_foot_points(0) == 0);
+}
+
+TEST_CASE("privileged heights on flat ground are clip(z - 0.5) * 5", "[env]") {
+  env::Config c = env::evaluation_config(terrain::Tier::easy, terrain::TerrainClass::flat);
+  Rig r(c);
+  r.hold(3);
+  const double z = r.sim.base_position()(2, 0);
+  for (Index k = 3; k < 3 + 17 * 11; ++k)
+    CHECK(r.obs.privileged(k, 0) == Approx(std::clamp(z - 0.5, -1.0, 1.0) * 5.0));
+  CHECK(r.obs.privileged(3 + 187, 0) == 1.0);  // left foot in contact
+}
+
+TEST_CASE("schedule: chosen by config and changed by overrides", "[env]") {
+  env::Config c = small_config(1);
+  c.reward_overrides = {"rewards.alive=none", "rewards.tracking_lin_vel = 2.5"};
+  Rig r(c);
+  const auto& names = r.task.term_names();
+  CHECK(std::find(names.begin(), names.end(), "alive") == names.end());
+  CHECK(std::find(names.begin(), names.end(), "stair_tread_sequence") != names.end());
+  env::Config s = env::evaluation_config(terrain::Tier::easy, terrain::TerrainClass::stones);
+  Rig st(s);
+  const auto& sn = st.task.term_names();
+  CHECK(std::find(sn.begin(), sn.end(), "stone_top_contact") != sn.end());
+  c.reward_overrides = {"rewards.no_such_term=1"};
+  sim::ReferenceSim bad(g1(), sim::ReferenceSimConfig{1, 4, 1});
+  CHECK_THROWS_WITH((env::LocomotionTask<sim::ReferenceSim>(c, bad)),
+                    Catch::Contains("no_such_term"));
+}
+
+TEST_CASE("terminations: no progress under a moving command is stuck", "[env]") {
+  env::Config c = small_config(1);
+  c.termination.stuck = true;
+  c.termination.stuck_window = 0.1;  // 5 steps
+  c.command.standing_share = 0;
+  c.command.vx_lo = c.command.vx_hi = 1.0;
+  c.randomization.push = false;
+  Rig r(c);
+  for (int k = 1; k < 5; ++k) {
+    r.hold(1);
+    REQUIRE(r.info.reason[0] == env::Termination::none);
+  }
+  r.hold(1);
+  CHECK(r.info.reason[0] == env::Termination::stuck);
+  CHECK(r.info.terminated[0] == 1);
+}
+
+namespace {
+
+// the reference sim declaring no randomisation support
+struct BareSim : sim::ReferenceSim {
+  using sim::ReferenceSim::ReferenceSim;
+  static constexpr env::SimCapabilities capabilities{false, false, false};
+};
+static_assert(env::RobotSim<BareSim>);
+
+}  // namespace
+
+TEST_CASE("randomisation the sim lacks: skipped, or an error when strict", "[env]") {
+  env::Config c = small_config(1);
+  BareSim s(g1(), sim::ReferenceSimConfig{1, 4, 1});
+  env::LocomotionTask<BareSim, double> task(c, s);
+  env::Observations<double> obs;
+  task.reset_all(obs);
+  CHECK(std::isnan(task.friction_of(0)));
+  CHECK(std::isnan(task.added_mass_of(0)));
+  c.randomization.strict = true;
+  CHECK_THROWS_WITH((env::LocomotionTask<BareSim, double>(c, s)), Catch::Contains("friction"));
+}

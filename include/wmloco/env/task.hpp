@@ -171,6 +171,8 @@ class LocomotionTask {
   double added_mass_of(Index e) const { return added_mass_[static_cast<std::size_t>(e)]; }
   /// Pushes applied so far (all envs).
   long pushes() const { return pushes_; }
+  /// The reward inputs of the last step (for logging and tests).
+  const rewards::StepInputs<double>& reward_inputs() const { return in_; }
   /// Per-env control steps until the time limit.
   long max_episode_steps() const { return max_steps_; }
 
