@@ -1,0 +1,201 @@
+// anchors: mujoco
+// Physics steps per second of the reference stepper against MuJoCo 2.2.2 on the same G1
+// 12-DoF model (feet-only contact, dt 0.005, PD at the physics rate with the same gains), on
+// flat ground and on a 33-box stairs scene; and ReferenceSim's N-env scaling on 2 threads.
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include <wmloco/sim/g1.hpp>
+#include <wmloco/sim/pd.hpp>
+#include <wmloco/sim/reference_sim.hpp>
+#include <wmloco/sim/step.hpp>
+
+#include "support/bench.hpp"
+
+#ifdef WMLOCO_HAVE_MUJOCO
+#include <mujoco/mujoco.h>
+#endif
+
+using namespace wmloco;
+using sim::Vec3d;
+
+namespace {
+
+// the repository root from this file's path (CMake compiles it by absolute path)
+std::string repo_root() {
+  const std::string here = __FILE__;
+  return here.substr(0, here.rfind("benchmarks/sim/"));
+}
+const std::string model_dir = repo_root() + "models/unitree_g1/";
+constexpr double gain_scale = 8;  // the standing gains of the tests: contacts stay put
+
+// flat: one ground box. stairs: the ground plus 32 steps (0.3 m treads, 0.1 m risers)
+std::vector<core::Aabb<double>> scene(bool stairs) {
+  std::vector<core::Aabb<double>> boxes{{Vec3d(-5, -5, -1), Vec3d(5, 5, 0)}};
+  if (stairs)
+    for (int k = 0; k < 32; ++k)
+      boxes.push_back({Vec3d(-0.15 + 0.3 * k, -1, 0), Vec3d(0.15 + 0.3 * k, 1, 0.1 * (k + 1))});
+  return boxes;
+}
+
+struct Ours {
+  sim::G1 g;
+  sim::Data d;
+  sim::BoxTerrain terrain;
+  VecX<double> applied = VecX<double>::Zero(12);
+  explicit Ours(bool stairs) : g(load()), d(g.model) {
+    terrain.boxes = scene(stairs);
+    d.q = sim::standing_configuration(g, g.default_pose, stairs ? 0.1 : 0.0);
+    for (int i = 0; i < 200; ++i) step();  // settle into steady contact
+  }
+  static sim::G1 load() {
+    sim::G1Config cfg;
+    cfg.mjcf_path = model_dir + "g1_12dof.xml";
+    cfg.gain_scale = gain_scale;
+    return sim::load_g1(cfg);
+  }
+  void step() {
+    sim::apply_pd(g.model, d, g.kp, g.kd, g.default_pose, applied);
+    sim::step(g.model, d, terrain, terrain.friction);
+  }
+};
+
+#ifdef WMLOCO_HAVE_MUJOCO
+// the upstream MJCF patched for MuJoCo 2.2.2: autolimits, no actuatorfrc* attributes, no
+// meshes (feet-only contact: the shoulder cylinders are disabled too), the scene's boxes. The
+// PD runs inside MuJoCo as affine actuators (τ = kp·(u − q) − kd·q̇, clamped to the file's
+// torque limits) under the implicit integrator: the counterpart of our implicit kd. With the
+// PD in ctrl and the Euler integrator, MuJoCo's explicit kd makes the robot fall at these gains.
+std::string patched_xml(bool stairs, const sim::G1& g) {
+  std::ifstream in(model_dir + "g1_12dof.xml");
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string xml = text.str();
+  xml = std::regex_replace(xml, std::regex(R"(<compiler )"), R"(<compiler autolimits="true" )");
+  xml = std::regex_replace(xml, std::regex(R"( actuatorfrc(range|limited)="[^"]*")"), "");
+  xml = std::regex_replace(xml, std::regex(R"(<asset>[\s\S]*?</asset>)"), "");
+  xml = std::regex_replace(xml, std::regex(R"(<geom [^>]*type="mesh"[^>]*/>)"), "");
+  xml = std::regex_replace(xml, std::regex(R"(type="cylinder")"),
+                           R"(type="cylinder" contype="0" conaffinity="0")");
+  std::string boxes =
+      "<option timestep=\"0.005\" integrator=\"implicit\"/>\n<worldbody>\n";
+  for (const auto& b : scene(stairs)) {
+    const Vec3d c = b.center(), h = b.size() / 2;
+    char line[256];
+    std::snprintf(line, sizeof line, "<geom type=\"box\" pos=\"%g %g %g\" size=\"%g %g %g\"/>\n",
+                  c.x(), c.y(), c.z(), h.x(), h.y(), h.z());
+    boxes += line;
+  }
+  xml = std::regex_replace(xml, std::regex(R"(<worldbody>)"), boxes);
+  std::string actuators = "<actuator>\n";
+  for (std::size_t i = 0; i < g.model.actuators.size(); ++i) {
+    const auto& a = g.model.actuators[i];
+    const std::string& joint = g.model.bodies[static_cast<std::size_t>(a.body)].joint_name;
+    const auto k = static_cast<Index>(i);
+    char line[512];
+    std::snprintf(line, sizeof line,
+                  "<general joint=\"%s\" gainprm=\"%.17g\" biastype=\"affine\" "
+                  "biasprm=\"0 %.17g %.17g\" forcelimited=\"true\" forcerange=\"%g %g\"/>\n",
+                  joint.c_str(), g.kp[k], -g.kp[k], -g.kd[k], -a.torque_limit, a.torque_limit);
+    actuators += line;
+  }
+  xml = std::regex_replace(xml, std::regex(R"(<actuator>[\s\S]*?</actuator>)"),
+                           actuators + "</actuator>");
+  return xml;
+}
+
+struct Mujoco {
+  mjModel* m = nullptr;
+  mjData* d = nullptr;
+  explicit Mujoco(bool stairs, const Ours& ours) {
+    char path[] = "/tmp/wmloco_g1_XXXXXX.xml";
+    const int fd = mkstemps(path, 4);
+    const std::string xml = patched_xml(stairs, ours.g);
+    const bool written =
+        fd >= 0 && write(fd, xml.data(), xml.size()) == static_cast<ssize_t>(xml.size());
+    if (fd >= 0) close(fd);
+    char error[1000] = "";
+    if (written) m = mj_loadXML(path, nullptr, error, sizeof error);
+    unlink(path);
+    if (!m) {
+      std::printf("# mujoco: %s\n", error);
+      return;
+    }
+    d = mj_makeData(m);
+    // same start: our standing configuration (same free-joint layout: position, w x y z)
+    const VecX<double> q =
+        sim::standing_configuration(ours.g, ours.g.default_pose, stairs ? 0.1 : 0.0);
+    for (int i = 0; i < m->nq; ++i) d->qpos[i] = q[i];
+    for (int i = 0; i < m->nu; ++i) d->ctrl[i] = ours.g.default_pose[i];
+    mj_forward(m, d);
+    for (int i = 0; i < 200; ++i) step();
+  }
+  ~Mujoco() {
+    if (d) mj_deleteData(d);
+    if (m) mj_deleteModel(m);
+  }
+  void step() { mj_step(m, d); }
+};
+#endif
+
+void single_thread(bool stairs) {
+  const char* name =
+      stairs ? "G1 feet-only, 33-box stairs, 1 thread" : "G1 feet-only, flat, 1 thread";
+  Ours ours(stairs);
+  const double t_ours = bench::seconds_per_call([&] { ours.step(); });
+  std::printf("# ours: %d contacts, base z %.3f\n", ours.d.contact_count, ours.d.q[2]);
+#ifdef WMLOCO_HAVE_MUJOCO
+  Mujoco mj(stairs, ours);
+  if (!mj.m) {
+    std::printf("# mujoco anchor failed to load; skipped\n");
+    return;
+  }
+  const double t_mj = bench::seconds_per_call([&] { mj.step(); });
+  std::printf("# mujoco: %d contacts, base z %.3f\n", mj.d->ncon, mj.d->qpos[2]);
+  bench::report("sim_step", name, 1 / t_ours, 1 / t_mj, "mujoco_2.2.2", "steps/s");
+#else
+  std::printf("# MuJoCo not found: anchor skipped; ours %.4g steps/s\n", 1 / t_ours);
+#endif
+}
+
+void scaling(Index envs) {
+  const sim::G1 g = Ours::load();
+  const auto rate = [&](int threads) {
+    sim::ReferenceSim s(g, {.num_envs = envs, .decimation = 4, .threads = threads});
+    const auto boxes = scene(true);
+    s.load_terrain(boxes, 1.0);
+    MatX<double> pose(7, envs), joints(12, envs), targets(12, envs);
+    std::vector<Index> ids;
+    for (Index e = 0; e < envs; ++e) {
+      const VecX<double> q =
+          sim::standing_configuration(g, g.default_pose, 0.1, 0.001, Vec2<double>(0, 0));
+      pose.col(e) = q.head<7>();
+      joints.col(e) = g.default_pose;
+      targets.col(e) = g.default_pose;
+      ids.push_back(e);
+    }
+    s.reset(ids, pose, joints);
+    for (int i = 0; i < 50; ++i) s.step(targets);
+    const double t = bench::seconds_per_call([&] { s.step(targets); }, 5, 0.1);
+    return double(envs) * s.decimation() / t;  // physics steps per second over all envs
+  };
+  const double one = rate(1), two = rate(2);
+  bench::report("sim_step", "ReferenceSim " + std::to_string(envs) + " envs, 2 threads vs 1",
+                two, one, "ours_1_thread", "steps/s");
+}
+
+}  // namespace
+
+int main() {
+  single_thread(false);
+  single_thread(true);
+  scaling(64);
+  return 0;
+}
