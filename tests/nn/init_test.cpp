@@ -52,8 +52,11 @@ TEST_CASE("conv fan-in follows PyTorch for Conv2d and ConvTranspose2d", "[nn][in
   nn::ParamArena<double> arena;
   const nn::Conv2dShape s{.in_channels = 2, .height = 8, .width = 8, .out_channels = 20,
                           .kernel_h = 3, .kernel_w = 3};
-  const auto c = nn::make_conv2d(arena, "c", s, false, rng);
-  const auto ct = nn::make_conv2d(arena, "ct", s, true, rng);
+  const auto c = nn::make_conv2d(arena, "c", {.shape = s}, rng);
+  const auto ct = nn::make_conv2d(arena, "ct", {.shape = s, .transposed = true}, rng);
+  const auto nb = nn::make_conv2d(arena, "nb", {.shape = s, .bias = false}, rng);
+  CHECK_FALSE(nb.b.valid());
+  CHECK_FALSE(arena.find("nb.b").valid());
   // fan_in: Cin·k·k = 18 for conv, Cout·k·k = 180 for the transposed one (PyTorch's dim 1)
   CHECK(arena.value(c.w).cwiseAbs().maxCoeff() <= 1 / std::sqrt(18.0));
   CHECK(arena.value(c.w).cwiseAbs().maxCoeff() > 0.9 / std::sqrt(18.0));

@@ -135,9 +135,10 @@ TEST_CASE("parity: Conv2d and ConvTranspose2d", "[nn][parity]") {
     nn::ParamArena<float> a;
     const auto c = nn::make_conv2d(
         a, "c",
-        {.in_channels = 2, .height = 6, .width = 7, .out_channels = 3, .kernel_h = 4,
-         .kernel_w = 4, .stride_h = 2, .stride_w = 2, .padding_h = 1, .padding_w = 1},
-        false, rng);
+        {.shape = {.in_channels = 2, .height = 6, .width = 7, .out_channels = 3, .kernel_h = 4,
+                   .kernel_w = 4, .stride_h = 2, .stride_w = 2, .padding_h = 1,
+                   .padding_w = 1}},
+        rng);
     set_weights(a, fx);
     ad::Tape<float> t;
     const auto x = t.input(get(fx, "x").cast<float>());
@@ -150,10 +151,11 @@ TEST_CASE("parity: Conv2d and ConvTranspose2d", "[nn][parity]") {
   nn::ParamArena<float> a;
   const auto c = nn::make_conv2d(
       a, "ct",
-      {.in_channels = 3, .height = 3, .width = 4, .out_channels = 2, .kernel_h = 4,
-       .kernel_w = 4, .stride_h = 2, .stride_w = 2, .padding_h = 1, .padding_w = 1,
-       .output_padding_h = 1, .output_padding_w = 0},
-      true, rng);
+      {.shape = {.in_channels = 3, .height = 3, .width = 4, .out_channels = 2, .kernel_h = 4,
+                 .kernel_w = 4, .stride_h = 2, .stride_w = 2, .padding_h = 1, .padding_w = 1,
+                 .output_padding_h = 1, .output_padding_w = 0},
+       .transposed = true},
+      rng);
   set_weights(a, fx);
   ad::Tape<float> t;
   const auto x = t.input(get(fx, "x").cast<float>());

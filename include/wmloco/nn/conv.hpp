@@ -35,11 +35,20 @@ struct Conv2d {
   }
 };
 
-/// Registers a Conv2d (transposed = false) or ConvTranspose2d, initialised as PyTorch does
-/// (kaiming-uniform a = √5 weights and U(±1/√fan_in) bias, fan_in from init.hpp's rule).
+/// What make_conv2d builds: the geometry, the direction and whether to learn a bias.
+struct Conv2dConfig {
+  Conv2dShape shape{};
+  bool transposed = false;  ///< ConvTranspose2d instead of Conv2d
+  bool bias = true;         ///< learn b [Cout × 1]
+};
+
+/// Registers a Conv2d or ConvTranspose2d, initialised as PyTorch does (kaiming-uniform a = √5
+/// weights and U(±1/√fan_in) bias, fan_in from init.hpp's rule).
 template <Scalar S>
-Conv2d make_conv2d(ParamArena<S>& arena, const std::string& name, const Conv2dShape& shape,
-                   bool transposed, core::Rng& rng, bool bias = true) {
+Conv2d make_conv2d(ParamArena<S>& arena, const std::string& name, const Conv2dConfig& cfg,
+                   core::Rng& rng) {
+  const Conv2dShape& shape = cfg.shape;
+  const bool transposed = cfg.transposed, bias = cfg.bias;
   autodiff::validate(shape, transposed);
   const Index k = shape.kernel_h * shape.kernel_w;
   const Index rows = (transposed ? shape.out_channels : shape.in_channels) * k;
@@ -129,7 +138,7 @@ ConvEncoder make_conv_encoder(ParamArena<S>& arena, const std::string& name,
                         .out_channels = cfg.stage_channels[i], .kernel_h = cfg.kernel,
                         .kernel_w = cfg.kernel, .stride_h = cfg.stride, .stride_w = cfg.stride,
                         .padding_h = cfg.padding, .padding_w = cfg.padding};
-    e.convs.push_back(make_conv2d(arena, name + ".conv" + std::to_string(i), s, false, rng));
+    e.convs.push_back(make_conv2d(arena, name + ".conv" + std::to_string(i), {.shape = s}, rng));
     if (cfg.layer_norm)
       e.norms.push_back(make_layer_norm(arena, name + ".ln" + std::to_string(i),
                                         {.features = e.convs.back().out_size(),
@@ -190,7 +199,8 @@ ConvDecoder make_conv_decoder(ParamArena<S>& arena, const std::string& name,
                         .output_padding_h = grids[i].first - base_h,
                         .output_padding_w = grids[i].second - base_w};
     d.deconvs.push_back(
-        make_conv2d(arena, name + ".deconv" + std::to_string(i), s, true, rng));
+        make_conv2d(arena, name + ".deconv" + std::to_string(i),
+                    {.shape = s, .transposed = true}, rng));
     if (i > 0 && ic.layer_norm)
       d.norms.push_back(make_layer_norm(arena, name + ".ln" + std::to_string(i),
                                         {.features = d.deconvs.back().out_size(),
