@@ -257,7 +257,8 @@ class MujocoSim {
       kd_[a] = cfg_.kd[std::size_t(a % 6)];
       tau_max_[a] = cfg_.torque_limit[std::size_t(a % 6)];
     }
-    for (int b = 1; b < base_->nbody; ++b) body_names_.emplace_back(mj_id2name(base_, mjOBJ_BODY, b));
+    for (int b = 1; b < base_->nbody; ++b)
+      body_names_.emplace_back(mj_id2name(base_, mjOBJ_BODY, b));
   }
 
   void allocate() {

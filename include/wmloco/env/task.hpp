@@ -236,6 +236,9 @@ class LocomotionTask {
   std::vector<std::uint8_t> standing_, reset_flag_;
   std::vector<double> friction_, added_mass_, stuck_x_, score_xy_, score_yaw_;
   std::vector<Termination> reason_;
+  std::vector<Index> ended_;
+  rewards::EnvMask mask_;
+  MatX<double> reset_pose_, reset_joints_;
   long pushes_ = 0;
   Stats stats_;
 
@@ -335,6 +338,10 @@ class LocomotionTask {
     score_xy_.assign(un, 0);
     score_yaw_.assign(un, 0);
     reason_.assign(un, Termination::none);
+    ended_.reserve(un);
+    mask_ = rewards::EnvMask::Constant(n_, false);
+    reset_pose_ = MatX<double>::Zero(7, n_);
+    reset_joints_ = MatX<double>::Zero(j_, n_);
     command_ = MatX<double>::Zero(3, n_);
     action_ = MatX<double>::Zero(j_, n_);
     prev_action_ = action_;
@@ -697,8 +704,10 @@ class LocomotionTask {
 
   void finish_episodes(StepInfo<S>& info) {
     const auto& sums = manager_[0].episode_sums();
-    std::vector<Index> ended;
-    rewards::EnvMask mask = rewards::EnvMask::Constant(n_, false);
+    std::vector<Index>& ended = ended_;
+    rewards::EnvMask& mask = mask_;
+    ended.clear();
+    mask.setConstant(false);
     std::fill(reset_flag_.begin(), reset_flag_.end(), std::uint8_t(0));
     const double t_max = double(max_steps_) * dt_;
     for (Index e = 0; e < n_; ++e) {
@@ -732,7 +741,9 @@ class LocomotionTask {
   // spawn, DR, commands and counters of the listed envs, then the sim's reset
   void reset_envs(const std::vector<Index>& envs) {
     const auto k = static_cast<Index>(envs.size());
-    MatX<double> pose(7, k), joints(j_, k);
+    // views into buffers sized for N: no allocation when envs end
+    auto pose = reset_pose_.leftCols(k);
+    auto joints = reset_joints_.leftCols(k);
     for (Index i = 0; i < k; ++i) {
       const Index e = envs[static_cast<std::size_t>(i)];
       const auto ue = static_cast<std::size_t>(e);
@@ -763,7 +774,8 @@ class LocomotionTask {
       action_.col(e).setZero();
       prev_action_.col(e).setZero();
     }
-    sim_.reset(std::span<const Index>(envs), pose, joints);
+    sim_.reset(std::span<const Index>(envs), ConstMatRef<double>(pose),
+               ConstMatRef<double>(joints));
     for (const Index e : envs) {
       read_state(e, e + 1);
       foot_pos_prev_.col(e) = foot_pos_.col(e);
