@@ -1,7 +1,6 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
-#include <numeric>
 #include <string>
 #include <vector>
 

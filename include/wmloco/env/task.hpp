@@ -25,7 +25,6 @@
 #include <cmath>
 #include <cstdint>
 #include <iostream>
-#include <numbers>
 #include <span>
 #include <string>
 #include <vector>
