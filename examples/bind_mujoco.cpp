@@ -49,7 +49,8 @@ int main(int argc, char** argv) {
 }
 #else
 int main() {
-  std::printf("bind_mujoco: built without MuJoCo (not found, or examples/mujoco.cmake not included); skipped\n");
+  std::printf("bind_mujoco: built without MuJoCo (not found, or examples/mujoco.cmake not "
+              "included); skipped\n");
   return 0;
 }
 #endif
