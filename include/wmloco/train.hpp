@@ -1,0 +1,4 @@
+#pragma once
+/// \file The training runner and its logs.
+#include <wmloco/train/log.hpp>
+#include <wmloco/train/runner.hpp>

@@ -1,0 +1,226 @@
+#pragma once
+/// \file The training runner: collect T steps from any `env::Env` with the agent, compute
+/// returns, run the joint update (PPO + world model + AMP), log, checkpoint — the same code for
+/// WM-LOCO and the PPO baseline, so the comparison is matched by construction.
+
+#include <atomic>
+#include <chrono>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <wmloco/agent.hpp>
+#include <wmloco/env/interface.hpp>
+#include <wmloco/train/log.hpp>
+
+namespace wmloco::train {
+
+struct Config {
+  std::int64_t iterations = 1500;   ///< total iterations of the run (rsl_rl's max_iterations)
+  std::int64_t save_interval = 50;  ///< checkpoint every K iterations (and at the end)
+  std::string run_dir = "runs/wmloco";
+  double time_budget_s = 0;         ///< stop (and checkpoint) after this wall time; 0 = none
+  std::size_t return_window = 100;  ///< episodes in the running means (rsl_rl: 100)
+};
+
+inline void validate(const Config& c) {
+  WMLOCO_REQUIRE(c.iterations >= 1, "train.iterations must be >= 1, got ", c.iterations);
+  WMLOCO_REQUIRE(c.save_interval >= 1, "train.save_interval must be >= 1, got ", c.save_interval);
+  WMLOCO_REQUIRE(!c.run_dir.empty(), "train.run_dir must not be empty");
+  WMLOCO_REQUIRE(c.time_budget_s >= 0, "train.time_budget_s must be >= 0, got ", c.time_budget_s);
+  WMLOCO_REQUIRE(c.return_window >= 1, "train.return_window must be >= 1");
+}
+
+/// The agent's input sizes from an env's observation spec; the depth encoder keeps the stage
+/// rule of `base` and takes the image size from the env.
+inline agent::Inputs agent_inputs(const env::ObservationSpec& s, const agent::Inputs& base) {
+  agent::Inputs in = base;
+  in.proprio = s.proprio;
+  in.proprio_frame = s.proprio_frame;
+  in.command = s.command;
+  in.privileged = s.privileged;
+  in.action = s.action;
+  in.amp_state = s.amp_state;
+  in.depth.height = s.depth_height;
+  in.depth.width = s.depth_width;
+  return in;
+}
+
+/// An env whose whole state can be saved and restored, so a resumed run continues exactly.
+/// `load_state` refills the observations of the restored state.
+template <class E>
+concept CheckpointableEnv = env::Env<E> && requires(E& e, const E& ce, const std::string& dir,
+                                                    env::Observations<typename E::Scalar>& obs) {
+  ce.save_state(dir);
+  e.load_state(dir, obs);
+};
+
+template <env::Env E>
+class Runner {
+ public:
+  using S = typename E::Scalar;
+
+  /// \param expert the AMP motion library (ignored when the agent's AMP is off)
+  Runner(const Config& cfg, const agent::Config& agent_cfg, E& env, amp::MotionLibrary expert)
+      : cfg_(cfg), env_(env), expert_(std::move(expert)) {
+    validate(cfg);
+    auto a = agent_cfg;
+    a.inputs = agent_inputs(env.spec(), agent_cfg.inputs);
+    model_ = agent::make_model<S>(a);
+    trainer_ = agent::make_trainer(model_, env.num_envs());
+    rollout_ = agent::make_rollout(model_, env.num_envs());
+    obs_ = env::Observations<S>::zeros(env.spec(), env.num_envs());
+    actions_ = MatX<S>::Zero(env.spec().action, env.num_envs());
+    episode_return_ = RowVecX<S>::Zero(env.num_envs());
+    episode_length_ = RowVecX<S>::Zero(env.num_envs());
+    env_.reset_all(obs_);
+  }
+
+  agent::Model<S>& model() { return model_; }
+  agent::Trainer<S>& trainer() { return trainer_; }
+  std::int64_t iteration() const { return trainer_.iteration; }
+  std::int64_t steps_per_iteration() const {
+    return model_.cfg.ppo.steps_per_env * env_.num_envs();
+  }
+
+  /// Saves the agent and trainer (and the env, when it is checkpointable) into `dir`. Without
+  /// an env checkpoint, a resumed run restarts every episode: the weights continue exactly, the
+  /// experience does not.
+  void save(const std::string& dir) {
+    agent::save_checkpoint(dir, model_, trainer_);
+    if constexpr (CheckpointableEnv<E>) env_.save_state(dir);
+  }
+  void load(const std::string& dir) {
+    agent::load_checkpoint(dir, model_, trainer_);
+    if constexpr (CheckpointableEnv<E>) {
+      env_.load_state(dir, obs_);
+    } else {
+      // the envs restart their episodes: so must the agent's memory of them
+      std::vector<Index> all(static_cast<std::size_t>(env_.num_envs()));
+      for (Index e = 0; e < env_.num_envs(); ++e) all[static_cast<std::size_t>(e)] = e;
+      agent::reset(model_, trainer_.actor, all);
+      trainer_.start.setOnes();
+      trainer_.last_reward.setZero();
+      env_.reset_all(obs_);
+    }
+  }
+
+  /// One iteration: collection, returns, update. Returns its log.
+  IterationLog step() {
+    using clock = std::chrono::steady_clock;
+    const auto t0 = clock::now();
+    env::StepInfo<S> info;
+    IterationLog log;
+    std::vector<double> term_sum;
+    const Index T = model_.cfg.ppo.steps_per_env, N = env_.num_envs();
+    level_sum_ = 0;
+    for (Index t = 0; t < T; ++t) {
+      agent::act(model_, trainer_, rollout_, t, view(), actions_);
+      frame_ = obs_.proprio_frame;
+      env_.step(actions_, obs_, info);
+      agent::record(model_, trainer_, rollout_, t, frame_, info.amp_transition, info.reward,
+                    info.terminated, info.truncated);
+      account(info, rollout_.storage.rewards.row(t), log, term_sum);
+    }
+    agent::compute_returns(model_, trainer_, rollout_, view());
+    const auto t1 = clock::now();
+    log.update = agent::update(model_, trainer_, rollout_, model_.cfg.use_amp ? &expert_ : nullptr,
+                               env_.spec().control_dt);
+    const auto t2 = clock::now();
+    env_steps_ += T * N;
+    log.iteration = trainer_.iteration;
+    log.total_iterations = cfg_.iterations;
+    log.env_steps = env_steps_;
+    log.collection_s = std::chrono::duration<double>(t1 - t0).count();
+    log.learning_s = std::chrono::duration<double>(t2 - t1).count();
+    log.mean_return = mean(returns_);
+    log.mean_episode_length = mean(lengths_);
+    log.mean_terrain_level = level_sum_ / double(T * N);
+    log.term_names = info.term_names;
+    log.term_means.resize(info.term_names.size());
+    for (std::size_t i = 0; i < log.term_means.size(); ++i)
+      log.term_means[i] = log.episodes > 0 && i < term_sum.size() ? term_sum[i] / double(log.episodes) : 0;
+    return log;
+  }
+
+  /// Runs until `cfg.iterations`, the time budget or `stop` (e.g. set by SIGINT), checkpointing
+  /// every `save_interval` iterations and at the end. `on_log` sees every iteration's log.
+  void run(const std::function<void(const IterationLog&)>& on_log,
+           const std::atomic<bool>* stop = nullptr) {
+    const auto start = std::chrono::steady_clock::now();
+    const std::int64_t first = trainer_.iteration;
+    while (trainer_.iteration < cfg_.iterations) {
+      auto log = step();
+      log.elapsed_s =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const double per_it = log.elapsed_s / double(trainer_.iteration - first);
+      log.eta_s = per_it * double(cfg_.iterations - trainer_.iteration);
+      on_log(log);
+      if (trainer_.iteration % cfg_.save_interval == 0) save(cfg_.run_dir + "/checkpoint");
+      if ((stop != nullptr && stop->load()) ||
+          (cfg_.time_budget_s > 0 && log.elapsed_s + per_it > cfg_.time_budget_s))
+        break;
+    }
+    save(cfg_.run_dir + "/checkpoint");
+  }
+
+ private:
+  agent::ObservationView<S> view() const {
+    auto m = [](const MatX<S>& x) { return ConstMatMap<S>(x.data(), x.rows(), x.cols()); };
+    return {m(obs_.proprio), m(obs_.depth), m(obs_.command), m(obs_.privileged)};
+  }
+
+  static double mean(const std::deque<double>& d) {
+    double s = 0;
+    for (double v : d) s += v;
+    return d.empty() ? 0.0 : s / double(d.size());
+  }
+
+  // episode bookkeeping from one step: returns, lengths, term sums, how episodes ended
+  template <class Rewards>
+  void account(const env::StepInfo<S>& info, const Rewards& reward, IterationLog& log,
+               std::vector<double>& term_sum) {
+    const Index N = env_.num_envs();
+    if (log.reason_names.empty())
+      for (int r = 0; r <= int(env::Termination::blow_up); ++r) {
+        log.reason_names.push_back(env::name_of(static_cast<env::Termination>(r)));
+        log.reason_counts.push_back(0);
+      }
+    term_sum.resize(info.term_names.size(), 0.0);
+    episode_return_ += reward;
+    episode_length_.array() += S(1);
+    if (info.terrain_level.size() == N) level_sum_ += info.terrain_level.template cast<double>().sum();
+    for (Index e = 0; e < N; ++e) {
+      const auto k = static_cast<std::size_t>(e);
+      if (!(info.terminated[k] || info.truncated[k])) continue;
+      returns_.push_back(episode_return_(e));
+      lengths_.push_back(episode_length_(e));
+      if (returns_.size() > cfg_.return_window) returns_.pop_front();
+      if (lengths_.size() > cfg_.return_window) lengths_.pop_front();
+      episode_return_(e) = 0;
+      episode_length_(e) = 0;
+      ++log.episodes;
+      ++log.reason_counts[static_cast<std::size_t>(info.reason[k])];
+      for (std::size_t i = 0; i < term_sum.size(); ++i)
+        term_sum[i] += static_cast<double>(info.episode_term_sums(Index(i), e));
+    }
+  }
+
+  Config cfg_;
+  E& env_;
+  amp::MotionLibrary expert_;
+  agent::Model<S> model_;
+  agent::Trainer<S> trainer_;
+  agent::Rollout<S> rollout_;
+  env::Observations<S> obs_;
+  MatX<S> actions_, frame_;
+  RowVecX<S> episode_return_, episode_length_;
+  std::deque<double> returns_, lengths_;
+  double level_sum_ = 0;
+  std::int64_t env_steps_ = 0;
+};
+
+}  // namespace wmloco::train

@@ -1,0 +1,200 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include <wmloco/train.hpp>
+
+using namespace wmloco;
+
+namespace {
+
+// a point mass in the plane that must reach the origin; observations are its state, a tiny
+// "depth" image that brightens with the distance, and the AMP state; checkpointable
+class PlaneEnv {
+ public:
+  using Scalar = float;
+  static constexpr int horizon = 30;
+  explicit PlaneEnv(Index n) : n_(n), x_(2, n), v_(2, n), age_(n), rng_(4) {
+    spec_.proprio = 4;
+    spec_.proprio_frame = 4;
+    spec_.history = 1;
+    spec_.depth = 64;
+    spec_.depth_height = 8;
+    spec_.depth_width = 8;
+    spec_.command = 3;
+    spec_.amp_state = 3;
+    spec_.action = 2;
+    spec_.control_dt = 0.05;
+    spec_.robot_mass = 1;
+  }
+  Index num_envs() const { return n_; }
+  env::ObservationSpec spec() const { return spec_; }
+  void reset_all(env::Observations<float>& obs) {
+    for (Index e = 0; e < n_; ++e) reset(e);
+    observe(obs);
+  }
+  void step(const MatX<float>& a, env::Observations<float>& obs, env::StepInfo<float>& info) {
+    info.reward.resize(n_);
+    info.terminated.assign(static_cast<std::size_t>(n_), 0);
+    info.truncated.assign(static_cast<std::size_t>(n_), 0);
+    info.reason.assign(static_cast<std::size_t>(n_), env::Termination::none);
+    info.amp_transition.resize(6, n_);
+    info.term_names = {"distance"};
+    info.episode_term_sums = MatX<float>::Zero(1, n_);
+    info.terrain_level = RowVecX<float>::Zero(n_);
+    for (Index e = 0; e < n_; ++e) {
+      info.amp_transition.col(e).head(3) << x_(0, e), x_(1, e), v_(0, e);
+      v_.col(e) = 0.8f * v_.col(e) + 0.3f * a.col(e).cwiseMax(-1.0f).cwiseMin(1.0f);
+      x_.col(e) += 0.2f * v_.col(e);
+      info.amp_transition.col(e).tail(3) << x_(0, e), x_(1, e), v_(0, e);
+      info.reward(e) = -x_.col(e).squaredNorm();
+      sums_(e) += info.reward(e);
+      if (++age_[e] >= horizon) {
+        info.truncated[static_cast<std::size_t>(e)] = 1;
+        info.reason[static_cast<std::size_t>(e)] = env::Termination::time_out;
+        info.episode_term_sums(0, e) = sums_(e);
+        reset(e);
+      }
+    }
+    observe(obs);
+  }
+  void save_state(const std::string& dir) const {
+    std::ofstream f(dir + "/plane_env.txt");
+    f.precision(9);
+    for (Index i = 0; i < x_.size(); ++i) f << x_.data()[i] << " " << v_.data()[i] << "\n";
+    for (int a : age_) f << a << "\n";
+    for (Index e = 0; e < n_; ++e) f << sums_(e) << "\n";
+    const auto s = rng_.state();
+    f << s.key << " " << s.counter << " " << s.used;
+    for (auto b : s.block) f << " " << b;
+    f << "\n";
+  }
+  void load_state(const std::string& dir, env::Observations<float>& obs) {
+    std::ifstream f(dir + "/plane_env.txt");
+    for (Index i = 0; i < x_.size(); ++i) f >> x_.data()[i] >> v_.data()[i];
+    for (int& a : age_) f >> a;
+    for (Index e = 0; e < n_; ++e) f >> sums_(e);
+    core::Rng::State s;
+    f >> s.key >> s.counter >> s.used;
+    for (auto& b : s.block) f >> b;
+    rng_.set_state(s);
+    observe(obs);
+  }
+
+ private:
+  void reset(Index e) {
+    x_(0, e) = rng_.uniform(-1.0f, 1.0f);
+    x_(1, e) = rng_.uniform(-1.0f, 1.0f);
+    v_.col(e).setZero();
+    age_[e] = 0;
+    sums_(e) = 0;
+  }
+  void observe(env::Observations<float>& obs) const {
+    obs = env::Observations<float>::zeros(spec_, n_);
+    obs.proprio.topRows(2) = x_;
+    obs.proprio.bottomRows(2) = v_;
+    obs.proprio_frame = obs.proprio;
+    for (Index e = 0; e < n_; ++e) obs.depth.col(e).setConstant(std::min(1.0f, x_.col(e).norm()));
+    obs.amp_state.resize(3, n_);
+  }
+  Index n_;
+  env::ObservationSpec spec_;
+  MatX<float> x_, v_;
+  std::vector<int> age_;
+  RowVecX<float> sums_ = RowVecX<float>::Zero(64);
+  core::Rng rng_;
+};
+
+agent::Config small_agent(agent::Method method) {
+  agent::Config c;
+  c.method = method;
+  c.inputs.depth.stage_channels = {4};
+  c.proprio_encoder_hidden = {32};
+  c.proprio_embed = 16;
+  c.world_model.deter = 32;
+  c.world_model.hidden = 32;
+  c.world_model.stoch = 4;
+  c.world_model.decoder_hidden = {32};
+  c.world_model.feature_hidden = {16};
+  c.world_model.feature = 8;
+  c.actor.expert_hidden = {32, 32};
+  c.actor.experts = 2;
+  c.critic.expert_hidden = {32, 32};
+  c.critic.experts = 2;
+  c.amp.hidden = {32};
+  c.init_action_std = 0.5;
+  c.ppo.learning_rate = 3e-3;
+  return c;
+}
+
+amp::MotionLibrary plane_library() {
+  amp::MotionLibrary lib;
+  lib.state_size = 3;
+  lib.fps = {20};
+  MatX<double> states(3, 40);
+  for (Index f = 0; f < 40; ++f) states.col(f) << std::exp(-0.1 * double(f)), 0, -0.1;
+  lib.states = {states};
+  return lib;
+}
+
+}  // namespace
+
+TEST_CASE("a resumed run continues exactly: 4 iterations = 2 + resume + 2", "[train][resume]") {
+  const auto dir = (std::filesystem::temp_directory_path() / "wmloco_train_resume").string();
+  std::filesystem::remove_all(dir);
+  train::Config cfg;
+  cfg.iterations = 4;
+  cfg.run_dir = dir;
+  cfg.save_interval = 2;
+  const auto a_cfg = small_agent(agent::Method::wmloco);
+  PlaneEnv straight_env(16);
+  train::Runner straight(cfg, a_cfg, straight_env, plane_library());
+  straight.run([](const train::IterationLog&) {});
+  // the same run stopped at iteration 2 (its checkpoint) and resumed in a new process
+  auto half = cfg;
+  half.iterations = 2;
+  half.run_dir = dir + "/half";
+  PlaneEnv first_env(16);
+  train::Runner first(half, a_cfg, first_env, plane_library());
+  first.run([](const train::IterationLog&) {});
+  PlaneEnv resumed_env(16);
+  auto rest = cfg;
+  rest.run_dir = dir + "/rest";
+  train::Runner resumed(rest, a_cfg, resumed_env, plane_library());
+  resumed.load(half.run_dir + "/checkpoint");
+  CHECK(resumed.iteration() == 2);
+  resumed.run([](const train::IterationLog&) {});
+  CHECK(resumed.iteration() == 4);
+  CHECK(resumed.model().arena.values() == straight.model().arena.values());
+  CHECK(resumed.model().amp_arena.values() == straight.model().amp_arena.values());
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("the runner trains both methods from the same code and logs every term",
+          "[train][learning]") {
+  for (auto method : {agent::Method::ppo, agent::Method::wmloco}) {
+    train::Config cfg;
+    cfg.iterations = 40;
+    cfg.run_dir = (std::filesystem::temp_directory_path() / "wmloco_train_learn").string();
+    PlaneEnv env(32);
+    train::Runner runner(cfg, small_agent(method), env, plane_library());
+    std::vector<train::IterationLog> logs;
+    runner.run([&](const train::IterationLog& l) { logs.push_back(l); });
+    REQUIRE(logs.size() == 40);
+    const double early = logs[2].mean_return, late = logs.back().mean_return;
+    INFO(agent::name_of(method) << ": mean return " << early << " -> " << late);
+    // standing still returns 30·E‖x₀‖² = −20 per episode (the initial noisy policy −30…−40);
+    // both methods reach −1.4…−1.5 here in 40 iterations
+    CHECK(late > -5.0);
+    CHECK(late > early + 10);
+    CHECK(logs.back().term_names == std::vector<std::string>{"distance"});
+    if (method == agent::Method::wmloco) CHECK(logs.back().update.wm_depth > 0);
+    const auto block = train::console_block(logs.back(), runner.steps_per_iteration(), "x");
+    CHECK(block.find("Learning iteration 40/40") != std::string::npos);
+    CHECK(block.find("Episode_Reward/distance:") != std::string::npos);
+    CHECK(train::csv_row(logs.back()).find(',') != std::string::npos);
+    std::filesystem::remove_all(cfg.run_dir);
+  }
+}
