@@ -244,8 +244,8 @@ struct Data {
   bool contact_overflow = false;           ///< more contacts than capacity in the last step
   std::vector<Vec3d> contact_force;        ///< terrain force on each body, world [N]
   MatX<double> jac;                        ///< constraint Jacobian rows
-  MatX<double> minv_jt;                    ///< H⁻¹ Jᵀ
-  MatX<double> delassus;                   ///< J H⁻¹ Jᵀ
+  MatX<double> minv_jt;                    ///< L⁻¹ Jᵀ with L Lᵀ the step's factor
+  MatX<double> delassus;                   ///< J M̃⁻¹ Jᵀ
   VecX<double> row_target;                 ///< desired row velocity
   VecX<double> row_lambda;                 ///< row impulse [N·s]
   VecX<double> row_velocity;               ///< row velocity during the solve

@@ -228,15 +228,18 @@ inline StepStatus step(const Model& model, Data& data, const BoxTerrain& terrain
   const int m = data.row_count;
   if (m == 0) data.warm_contact_count = 0;
   if (m > 0) {
+    // with M̃ = L Lᵀ: Y = L⁻¹ Jᵀ, Delassus J M̃⁻¹ Jᵀ = Yᵀ Y, correction M̃⁻¹ Jᵀ λ = L⁻ᵀ (Y λ)
     auto jac = data.jac.topRows(m);
-    auto minv_jt = data.minv_jt.leftCols(m);
-    minv_jt = jac.transpose();
-    data.llt.solveInPlace(minv_jt);
-    data.delassus.topLeftCorner(m, m).noalias() = jac * minv_jt;
+    auto y = data.minv_jt.leftCols(m);
+    y = jac.transpose();
+    data.llt.matrixL().solveInPlace(y);
+    data.delassus.topLeftCorner(m, m).noalias() = y.transpose() * y;
     data.row_velocity.head(m).noalias() = jac * data.v_free;
     detail::solve_rows(model, data);
     detail::store_warm_start(data);
-    data.v_free.noalias() += minv_jt * data.row_lambda.head(m);
+    data.rhs.noalias() = y * data.row_lambda.head(m);
+    data.llt.matrixU().solveInPlace(data.rhs);
+    data.v_free += data.rhs;
     for (int k = 0; k < data.contact_count; ++k) {
       const Contact& c = data.contacts[static_cast<std::size_t>(k)];
       Vec3d t1, t2;
