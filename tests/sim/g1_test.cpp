@@ -107,3 +107,31 @@ TEST_CASE("G1 PD saturates at the file's torque limits", "[sim][g1]") {
   CHECK(applied[3] == Approx(150 * 0.3));  // knee: kp (0.3 − 0)
   CHECK_THROWS_WITH(sim::load_g1({.gain_scale = 0}), Catch::Contains("gain_scale"));
 }
+
+TEST_CASE("a falling G1 with body collisions lands on its approximate body set", "[sim][g1]") {
+  sim::G1Config cfg;
+  cfg.mjcf_path = sim::test::g1_path();
+  cfg.body_collisions = true;  // raw gains: it tips (see above) and falls
+  const sim::G1 g = sim::load_g1(cfg);
+  const sim::Model& m = g.model;
+  sim::BoxTerrain t;
+  t.boxes.push_back({Vec3d(-5, -5, -1), Vec3d(5, 5, 0)});
+  sim::Data d(m);
+  d.q = sim::standing_configuration(g, g.default_pose);
+  VecX<double> applied(12);
+  bool body_contact = false;
+  double lowest_pelvis = 1e9;
+  for (int i = 0; i < 800; ++i) {
+    sim::apply_pd(m, d, g.kp, g.kd, g.default_pose, applied);
+    REQUIRE(sim::step(m, d, t, 1.0) == sim::StepStatus::ok);
+    // an undesired contact: anything but the feet touching the ground
+    for (int b = 0; b < m.body_count(); ++b)
+      if (b != g.left_foot && b != g.right_foot && d.contact_force[std::size_t(b)].norm() > 1)
+        body_contact = true;
+    lowest_pelvis = std::min(lowest_pelvis, d.q[2]);
+  }
+  CHECK(body_contact);
+  // the pelvis box (half height 0.07 m around z 0.02) keeps the pelvis origin above ground
+  CHECK(lowest_pelvis > 0.03);
+  CHECK(d.v.norm() < 1.0);  // and it comes to rest
+}
