@@ -3,6 +3,7 @@
 // 12-DoF model (feet-only contact, dt 0.005, PD at the physics rate with the same gains), on
 // flat ground and on a 33-box stairs scene; and ReferenceSim's N-env scaling on 2 threads.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <regex>
@@ -45,12 +46,27 @@ std::vector<core::Aabb<double>> scene(bool stairs) {
   return boxes;
 }
 
+// a 1 Hz squat (knee ±0.2 rad, hip and ankle pitch −0.1 each so the feet stay flat): contacts
+// stay loaded but keep changing, so the solver cannot coast on its warm start
+VecX<double> squat_targets(const sim::G1& g, double t, bool squat) {
+  VecX<double> q = g.default_pose;
+  if (!squat) return q;
+  const double s = std::sin(2 * M_PI * t);
+  for (int leg = 0; leg < 2; ++leg) {
+    q[6 * leg + 0] -= 0.1 * s;
+    q[6 * leg + 3] += 0.2 * s;
+    q[6 * leg + 4] -= 0.1 * s;
+  }
+  return q;
+}
+
 struct Ours {
   sim::G1 g;
   sim::Data d;
   sim::BoxTerrain terrain;
   VecX<double> applied = VecX<double>::Zero(12);
-  explicit Ours(bool stairs) : g(load()), d(g.model) {
+  bool squat = false;
+  explicit Ours(bool stairs, bool squat_) : g(load()), d(g.model), squat(squat_) {
     terrain.boxes = scene(stairs);
     d.q = sim::standing_configuration(g, g.default_pose, stairs ? 0.1 : 0.0);
     for (int i = 0; i < 200; ++i) step();  // settle into steady contact
@@ -62,7 +78,7 @@ struct Ours {
     return sim::load_g1(cfg);
   }
   void step() {
-    sim::apply_pd(g.model, d, g.kp, g.kd, g.default_pose, applied);
+    sim::apply_pd(g.model, d, g.kp, g.kd, squat_targets(g, d.time, squat), applied);
     sim::step(g.model, d, terrain, terrain.friction);
   }
 };
@@ -114,7 +130,9 @@ std::string patched_xml(bool stairs, const sim::G1& g) {
 struct Mujoco {
   mjModel* m = nullptr;
   mjData* d = nullptr;
-  explicit Mujoco(bool stairs, const Ours& ours) {
+  const sim::G1* g = nullptr;
+  bool squat = false;
+  explicit Mujoco(bool stairs, const Ours& ours) : g(&ours.g), squat(ours.squat) {
     char path[] = "/tmp/wmloco_g1_XXXXXX.xml";
     const int fd = mkstemps(path, 4);
     const std::string xml = patched_xml(stairs, ours.g);
@@ -141,14 +159,18 @@ struct Mujoco {
     if (d) mj_deleteData(d);
     if (m) mj_deleteModel(m);
   }
-  void step() { mj_step(m, d); }
+  void step() {
+    const VecX<double> u = squat_targets(*g, d->time, squat);
+    for (int i = 0; i < m->nu; ++i) d->ctrl[i] = u[i];
+    mj_step(m, d);
+  }
 };
 #endif
 
-void single_thread(bool stairs) {
-  const char* name =
-      stairs ? "G1 feet-only, 33-box stairs, 1 thread" : "G1 feet-only, flat, 1 thread";
-  Ours ours(stairs);
+void single_thread(bool stairs, bool squat) {
+  const std::string name = std::string("G1 feet-only, ") + (stairs ? "33-box stairs" : "flat") +
+                           (squat ? ", squatting" : ", standing") + ", 1 thread";
+  Ours ours(stairs, squat);
   const double t_ours = bench::seconds_per_call([&] { ours.step(); });
   std::printf("# ours: %d contacts, base z %.3f\n", ours.d.contact_count, ours.d.q[2]);
 #ifdef WMLOCO_HAVE_MUJOCO
@@ -194,8 +216,10 @@ void scaling(Index envs) {
 }  // namespace
 
 int main() {
-  single_thread(false);
-  single_thread(true);
+  for (const bool squat : {false, true}) {
+    single_thread(false, squat);
+    single_thread(true, squat);
+  }
   scaling(64);
   return 0;
 }

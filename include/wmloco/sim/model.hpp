@@ -245,7 +245,7 @@ struct Data {
   std::vector<Vec3d> contact_force;        ///< terrain force on each body, world [N]
   MatX<double> jac;                        ///< constraint Jacobian rows
   MatX<double> minv_jt;                    ///< L⁻¹ Jᵀ with L Lᵀ the step's factor
-  MatX<double> delassus;                   ///< J M̃⁻¹ Jᵀ
+  MatX<double> delassus;                   ///< buffer; J M̃⁻¹ Jᵀ packed as m × m at its front
   VecX<double> row_target;                 ///< desired row velocity
   VecX<double> row_lambda;                 ///< row impulse [N·s]
   VecX<double> row_velocity;               ///< row velocity during the solve

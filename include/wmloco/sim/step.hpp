@@ -125,7 +125,7 @@ inline void build_rows(const Model& model, Data& data, double friction) {
 // projected Gauss-Seidel on (A + R) λ = target − J v_free with the row constraints
 inline void solve_rows(const Model& model, Data& data) {
   const int m = data.row_count;
-  auto a = data.delassus.topLeftCorner(m, m);
+  const Eigen::Map<const MatX<double>> a(data.delassus.data(), m, m);
   auto w = data.row_velocity.head(m);
   auto lambda = data.row_lambda.head(m);
   w.noalias() += a * lambda;  // warm start
@@ -233,7 +233,8 @@ inline StepStatus step(const Model& model, Data& data, const BoxTerrain& terrain
     auto y = data.minv_jt.leftCols(m);
     y = jac.transpose();
     data.llt.matrixL().solveInPlace(y);
-    data.delassus.topLeftCorner(m, m).noalias() = y.transpose() * y;
+    // packed m × m at the front of the buffer: one env's solve stays in cache
+    Eigen::Map<MatX<double>>(data.delassus.data(), m, m).noalias() = y.transpose() * y;
     data.row_velocity.head(m).noalias() = jac * data.v_free;
     detail::solve_rows(model, data);
     detail::store_warm_start(data);
