@@ -76,7 +76,7 @@ struct ContactConfig {
   double erp = 0.2;              ///< fraction of a penetration removed per step
   double regularisation = 1e-4;  ///< constraint softness relative to the Delassus diagonal
   int iterations = 30;           ///< maximum Gauss-Seidel sweeps
-  double tolerance = 1e-8;       ///< stop when no impulse changes more than this [N·s]
+  double tolerance = 1e-6;       ///< stop when no impulse changes more than this [N·s]
   int max_contacts = 64;         ///< capacity of the contact buffer per step
 };
 
