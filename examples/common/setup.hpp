@@ -1,0 +1,203 @@
+#pragma once
+// What the example programs share: one configuration (agent, env, run) with every field
+// reachable as a named setting, the G1 on the reference stepper, the locomotion task, and the
+// command line (--config FILE, --set key=value, and the common flags).
+#include <algorithm>
+#include <cstdlib>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <wmloco/wmloco.hpp>
+
+namespace wmloco::examples {
+
+/// Everything a run is made of.
+struct RunConfig {
+  ::wmloco::agent::Config agent{};
+  ::wmloco::env::Config env{};
+  ::wmloco::train::Config train{};
+  std::string terrain = "stairs";  ///< stairs | gap | stones | mixed
+  std::string backend = "reference";
+  std::string model = std::string(WMLOCO_SOURCE_DIR) + "/models/unitree_g1/g1_12dof.xml";
+  std::string motion = "";  ///< a wmloco-motion v1 CSV for the AMP prior; empty: the procedural walk
+  int sim_threads = 0;      ///< 0: the same as env.threads
+};
+
+/// The defaults: the paper's settings scaled to a 2-core CPU (documented in README.md).
+inline RunConfig default_config() {
+  RunConfig c;
+  c.env.num_envs = 64;
+  c.env.threads = 2;
+  c.agent.ppo.mini_batches = 4;
+  c.train.iterations = 1500;
+  return c;
+}
+
+/// Registers every setting of `c` (keys are what --set and config files use).
+inline train::Settings make_settings(RunConfig& c) {
+  train::Settings s;
+  auto& a = c.agent;
+  s.add_choice(
+      "method", {"wmloco", "ppo"},
+      [&a](const std::string& v) { a.method = v == "ppo" ? agent::Method::ppo : agent::Method::wmloco; },
+      [&a] { return std::string(agent::name_of(a.method)); }, "which agent");
+  s.add_choice("terrain", {"stairs", "gap", "stones", "mixed"},
+               [&c](const std::string& v) { c.terrain = v; }, [&c] { return c.terrain; },
+               "training terrain: a flat column and the class's column (mixed: all classes)");
+  s.add_choice("backend", {"reference", "mujoco"}, [&c](const std::string& v) { c.backend = v; },
+               [&c] { return c.backend; }, "the simulator");
+  s.add("model", c.model, "the G1 12-DoF MJCF file");
+  s.add("motion", c.motion, "AMP motion clip (wmloco-motion v1 CSV); empty: procedural walk");
+  s.add("seed", a.seed, "seed of the agent, the trainer and (via env.seed) the envs");
+  s.add("agent.world_model_coef", a.world_model_coef, "weight of L_WM in the joint objective");
+  s.add("agent.detach_features", a.detach_features, "stop PPO gradients into the RSSM (WMP)");
+  s.add("agent.proprio_embed", a.proprio_embed, "proprio embedding size");
+  s.add("agent.init_action_std", a.init_action_std, "initial action noise std");
+  s.add("agent.use_amp", a.use_amp, "adversarial motion prior on");
+  s.add("amp.reward_scale", a.amp.reward_scale, "style reward coefficient");
+  s.add("amp.gradient_penalty", a.amp.gradient_penalty, "discriminator gradient penalty λ");
+  s.add("amp.learning_rate", a.amp.learning_rate, "discriminator learning rate");
+  s.add("rssm.deter", a.world_model.deter, "deterministic state size h");
+  s.add("rssm.stoch", a.world_model.stoch, "stochastic latent size z (Gaussian)");
+  s.add("rssm.hidden", a.world_model.hidden, "RSSM hidden width");
+  s.add("rssm.beta", a.world_model.beta, "β of the KL term");
+  s.add("rssm.kl_balancing", a.world_model.kl_balancing, "DreamerV3 KL balancing");
+  s.add("rssm.free_nats", a.world_model.free_nats, "free nats per sample (0 = off)");
+  s.add("rssm.reward_scale", a.world_model.reward_scale, "weight of the reward MSE");
+  s.add("actor.experts", a.actor.experts, "actor MoE experts");
+  s.add("critic.experts", a.critic.experts, "critic MoE experts");
+  auto& p = a.ppo;
+  s.add("ppo.steps_per_env", p.steps_per_env, "T: steps collected per env per iteration");
+  s.add("ppo.learning_epochs", p.learning_epochs, "epochs per update");
+  s.add("ppo.mini_batches", p.mini_batches, "minibatches per epoch (must divide env.num_envs)");
+  s.add("ppo.learning_rate", p.learning_rate, "initial learning rate");
+  s.add("ppo.schedule_adaptive", p.schedule_adaptive, "KL-adaptive learning rate");
+  s.add("ppo.desired_kl", p.desired_kl, "target KL");
+  s.add("ppo.gamma", p.gamma, "discount");
+  s.add("ppo.lam", p.lam, "GAE λ");
+  s.add("ppo.clip_param", p.clip_param, "PPO clip ε");
+  s.add("ppo.entropy_coef", p.entropy_coef, "entropy bonus");
+  s.add("ppo.value_loss_coef", p.value_loss_coef, "value loss coefficient");
+  s.add("ppo.max_grad_norm", p.max_grad_norm, "global gradient-norm clip");
+  auto& e = c.env;
+  s.add("env.num_envs", e.num_envs, "N parallel envs");
+  s.add("env.threads", e.threads, "worker threads (sensors, rewards, physics)");
+  s.add("env.sim_threads", c.sim_threads, "physics threads (0: env.threads)");
+  s.add("env.seed", e.seed, "root of the envs' random streams");
+  s.add("env.schedule", e.schedule, "reward schedule: stairs or stones (set by terrain)");
+  s.add("env.episode_length", e.termination.episode_length, "training time limit [s]");
+  s.add("env.command.vx_lo", e.command.vx_lo, "forward command range low [m/s]");
+  s.add("env.command.vx_hi", e.command.vx_hi, "forward command range high [m/s]");
+  s.add("env.command.standing_share", e.command.standing_share, "share of standing commands");
+  s.add("env.randomization.friction", e.randomization.friction, "friction randomisation");
+  s.add("env.randomization.added_mass", e.randomization.added_mass, "added base mass");
+  s.add("env.randomization.push", e.randomization.push, "random pushes");
+  s.add("env.terrain.rows", e.terrain.world.levels.num_rows, "curriculum levels (grid rows)");
+  s.add("train.iterations", c.train.iterations, "iterations of the run");
+  s.add("train.save_interval", c.train.save_interval, "checkpoint every K iterations");
+  s.add("train.run_dir", c.train.run_dir, "run directory (logs, curves, checkpoint)");
+  s.add("train.time_budget_s", c.train.time_budget_s, "stop after this wall time (0: none)");
+  s.add_prefix("rewards.", [&e](const std::string& kv) { e.reward_overrides.push_back(kv); },
+               "reward weight override, <w> or none (rewards.<term>=<w|none>)");
+  return s;
+}
+
+/// Applies the terrain choice to the env configuration (grid columns and reward schedule).
+inline void resolve_terrain(RunConfig& c) {
+  using terrain::TerrainClass;
+  auto& cols = c.env.terrain.world.columns;
+  if (c.terrain == "stairs") cols = {TerrainClass::flat, TerrainClass::stairs};
+  if (c.terrain == "gap") cols = {TerrainClass::flat, TerrainClass::gap};
+  if (c.terrain == "stones") cols = {TerrainClass::flat, TerrainClass::stones};
+  if (c.terrain == "mixed")
+    cols = {TerrainClass::flat, TerrainClass::stairs, TerrainClass::gap, TerrainClass::stones};
+  c.env.schedule = c.terrain == "stones" ? "stones" : "stairs";
+  auto& cur = c.env.terrain.curriculum;
+  cur.num_levels = c.env.terrain.world.levels.num_rows;
+  cur.max_init_level = std::min(cur.max_init_level, cur.num_levels - 1);
+}
+
+/// The G1 as the reference stepper wants it.
+inline const sim::G1& load_robot(const std::string& path) {
+  static std::unique_ptr<sim::G1> robot;
+  if (!robot) {
+    sim::G1Config g;
+    g.mjcf_path = path;
+    g.body_collisions = true;
+    robot = std::make_unique<sim::G1>(sim::load_g1(g));
+  }
+  return *robot;
+}
+
+/// The reference stepper and the task over it, for `cfg.env`.
+struct ReferenceRig {
+  sim::ReferenceSim sim;
+  env::LocomotionTask<sim::ReferenceSim, float> task;
+  ReferenceRig(const RunConfig& c, const env::Config& e)
+      : sim(load_robot(c.model),
+            sim::ReferenceSimConfig{e.num_envs, 4, c.sim_threads > 0 ? c.sim_threads : e.threads}),
+        task(e, sim) {}
+};
+
+/// The AMP prior's motion library.
+inline amp::MotionLibrary load_motion(const RunConfig& c) {
+  return amp::make_library(
+      {c.motion.empty() ? amp::make_walking_clip() : amp::load_motion_csv(c.motion)});
+}
+
+/// The command line shared by the examples: --config FILE, --set key=value, --help, and the
+/// program's own flags (name → setting key), applied in order. Returns false for --help.
+inline bool parse_command_line(int argc, char** argv, train::Settings& s,
+                               const std::vector<std::pair<std::string, std::string>>& flags,
+                               std::vector<std::string>& switches,
+                               const std::vector<std::string>& known_switches,
+                               const char* usage) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    auto value = [&]() -> std::string {
+      WMLOCO_REQUIRE(i + 1 < argc, "option ", arg, " needs a value");
+      return argv[++i];
+    };
+    if (arg == "--help" || arg == "-h") {
+      std::cout << usage << "\nsettings (--set key=value or key = value lines in --config):\n"
+                << s.help();
+      return false;
+    }
+    if (arg == "--config") {
+      s.load_file(value());
+      continue;
+    }
+    if (arg == "--set") {
+      s.apply(value());
+      continue;
+    }
+    bool matched = false;
+    for (const auto& [flag, key] : flags)
+      if (arg == flag) {
+        s.set(key, value());
+        matched = true;
+      }
+    for (const auto& sw : known_switches)
+      if (arg == sw) {
+        switches.push_back(sw);
+        matched = true;
+      }
+    if (!matched) {
+      std::string valid = "--help --config FILE --set KEY=VALUE";
+      for (const auto& [flag, key] : flags) valid += " " + flag + " <" + key + ">";
+      for (const auto& sw : known_switches) valid += " " + sw;
+      WMLOCO_REQUIRE(false, "unknown option '", arg, "'; valid options: ", valid);
+    }
+  }
+  return true;
+}
+
+inline bool has(const std::vector<std::string>& switches, const std::string& s) {
+  for (const auto& x : switches)
+    if (x == s) return true;
+  return false;
+}
+
+}  // namespace wmloco::examples

@@ -1,0 +1,177 @@
+// Trains WM-LOCO (or the PPO baseline) on the reference stepper, then evaluates the policy at the
+// Easy tier with the paper's protocol. Everything lands in the run directory: the resolved
+// configuration, a CSV log, PNG learning curves, the checkpoint and the evaluation tables.
+//
+//   train [--method wmloco|ppo] [--terrain stairs|gap|stones|mixed] [--envs N] [--threads T]
+//         [--iterations K] [--seed S] [--run-dir DIR] [--time-budget SECONDS]
+//         [--config FILE] [--set key=value ...] [--resume] [--no-eval] [--smoke]
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+
+#include "common/setup.hpp"
+
+using namespace wmloco;
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_sigint(int) { g_stop = true; }
+
+constexpr const char* usage =
+    "train: WM-LOCO / PPO training on the reference stepper, then the Easy-tier evaluation\n"
+    "  --method wmloco|ppo  --terrain stairs|gap|stones|mixed  --envs N  --threads T\n"
+    "  --iterations K  --seed S  --run-dir DIR  --time-budget SECONDS  --backend reference\n"
+    "  --config FILE  --set key=value  --resume  --no-eval  --smoke";
+
+eval::TerrainClass eval_class(const std::string& terrain) {
+  if (terrain == "gap") return eval::TerrainClass::gap;
+  if (terrain == "stones") return eval::TerrainClass::stepping_stones;
+  return eval::TerrainClass::stairs;
+}
+terrain::TerrainClass env_class(eval::TerrainClass t) {
+  switch (t) {
+    case eval::TerrainClass::gap: return terrain::TerrainClass::gap;
+    case eval::TerrainClass::stepping_stones: return terrain::TerrainClass::stones;
+    default: return terrain::TerrainClass::stairs;
+  }
+}
+
+// the curves the README promises, from the logged history
+void write_curves(const std::string& dir, const std::vector<train::IterationLog>& logs) {
+  std::vector<double> it;
+  std::map<std::string, std::vector<double>> series;
+  for (const auto& l : logs) {
+    it.push_back(double(l.iteration));
+    series["mean_return"].push_back(l.mean_return);
+    series["mean_episode_length"].push_back(l.mean_episode_length);
+    series["mean_terrain_level"].push_back(l.mean_terrain_level);
+    series["loss_surrogate"].push_back(l.update.surrogate);
+    series["loss_value"].push_back(l.update.value);
+    series["entropy"].push_back(l.update.entropy);
+    series["wm_proprio_mse"].push_back(l.update.wm_proprio);
+    series["wm_depth_mse"].push_back(l.update.wm_depth);
+    series["wm_reward_mse"].push_back(l.update.wm_reward);
+    series["wm_kl"].push_back(l.update.wm_kl);
+    series["amp_loss"].push_back(l.update.amp_total);
+  }
+  std::filesystem::create_directories(dir + "/curves");
+  for (const auto& [name, y] : series)
+    core::write_png(dir + "/curves/" + name + ".png", train::line_chart(name, it, y));
+}
+
+int run(int argc, char** argv) {
+  auto c = examples::default_config();
+  auto s = examples::make_settings(c);
+  std::vector<std::string> switches;
+  const bool go = examples::parse_command_line(
+      argc, argv, s,
+      {{"--method", "method"}, {"--terrain", "terrain"}, {"--envs", "env.num_envs"},
+       {"--threads", "env.threads"}, {"--iterations", "train.iterations"}, {"--seed", "seed"},
+       {"--run-dir", "train.run_dir"}, {"--time-budget", "train.time_budget_s"},
+       {"--backend", "backend"}},
+      switches, {"--resume", "--no-eval", "--smoke"}, usage);
+  if (!go) return 0;
+  const bool smoke = examples::has(switches, "--smoke"), resume = examples::has(switches, "--resume");
+  if (smoke) {  // seconds, not minutes: tiny everything, a temporary run directory
+    for (const char* kv : {"env.num_envs=4", "env.threads=1", "train.iterations=2",
+                           "ppo.steps_per_env=4", "ppo.mini_batches=2", "ppo.learning_epochs=1",
+                           "rssm.deter=32", "rssm.hidden=32", "env.terrain.rows=2"})
+      s.apply(kv);
+    c.agent.actor.expert_hidden = c.agent.critic.expert_hidden = {32};
+    c.agent.world_model.decoder_hidden = {32};
+    c.agent.amp.hidden = {32};
+    c.train.run_dir = (std::filesystem::temp_directory_path() / "wmloco_train_smoke").string();
+    std::filesystem::remove_all(c.train.run_dir);
+  }
+  WMLOCO_REQUIRE(c.backend == "reference",
+                 "backend '", c.backend, "': train runs on the reference stepper; the MuJoCo "
+                 "binding is examples/bind_mujoco.cpp (not wired into train yet)");
+  examples::resolve_terrain(c);
+  const std::string dir = c.train.run_dir;
+  if (resume)
+    WMLOCO_REQUIRE(std::filesystem::exists(dir + "/checkpoint/state.json"), "--resume: no "
+                   "checkpoint in '", dir, "/checkpoint'");
+  else
+    WMLOCO_REQUIRE(!std::filesystem::exists(dir), "run directory '", dir, "' exists: pass "
+                   "--resume to continue it, or choose another --run-dir");
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream f(dir + (resume ? "/config.resumed.cfg" : "/config.cfg"));
+    f << "# resolved configuration of this run (load with --config)\n" << s.dump();
+  }
+
+  examples::ReferenceRig rig(c, c.env);
+  train::Runner runner(c.train, c.agent, rig.task, examples::load_motion(c));
+  if (resume) runner.load(dir + "/checkpoint");
+  std::signal(SIGINT, on_sigint);
+  const bool tty = isatty(STDOUT_FILENO);
+  std::ofstream csv(dir + "/log.csv", resume ? std::ios::app : std::ios::trunc);
+  std::vector<train::IterationLog> logs;
+  std::cout << "wmloco train: " << agent::name_of(c.agent.method) << " on '" << c.terrain
+            << "', " << c.env.num_envs << " envs, " << c.env.threads << " threads, "
+            << c.train.iterations << " iterations, run directory " << dir << "\n";
+  runner.run(
+      [&](const train::IterationLog& l) {
+        if (logs.empty() && !resume) csv << train::csv_header(l.term_names);
+        csv << train::csv_row(l) << std::flush;
+        logs.push_back(l);
+        const bool block = tty || l.iteration % 10 == 0 || l.iteration == c.train.iterations;
+        if (block)
+          std::cout << train::console_block(l, runner.steps_per_iteration(),
+                                            agent::name_of(c.agent.method));
+        else
+          std::printf("it %lld/%lld  return %.2f  length %.0f  level %.2f  %.0f steps/s  ETA %s\n",
+                      static_cast<long long>(l.iteration), static_cast<long long>(l.total_iterations),
+                      l.mean_return, l.mean_episode_length, l.mean_terrain_level,
+                      double(runner.steps_per_iteration()) / (l.collection_s + l.learning_s),
+                      train::format_duration(l.eta_s).c_str());
+        std::fflush(stdout);
+      },
+      &g_stop);
+  write_curves(dir, logs);
+  if (g_stop) std::cout << "interrupted: checkpoint written\n";
+
+  if (!examples::has(switches, "--no-eval")) {
+    const auto cls = eval_class(c.terrain);
+    env::Config e = env::evaluation_config(terrain::Tier::easy, env_class(cls), c.env, c.env.seed);
+    e.num_envs = smoke ? 2 : std::min<Index>(c.env.num_envs, 50);
+    eval::ProtocolConfig protocol;
+    protocol.smoke = smoke;
+    protocol.episodes = smoke ? 2 : 50;
+    if (smoke) protocol.time_limit_s = e.termination.episode_length = 1.0;
+    examples::ReferenceRig eval_rig(c, e);
+    train::AgentPolicy<float> policy(runner.model(), e.num_envs);
+    const auto method = c.agent.method == agent::Method::ppo ? eval::Method::ppo : eval::Method::wm_loco;
+    std::cout << "evaluating at the Easy tier (" << protocol.episodes << " episodes, held-out "
+              << "terrain, no pushes, no randomisation, " << protocol.time_limit_s << " s)...\n";
+    const auto cell = eval::evaluate_setting({method, cls, eval::Tier::easy}, protocol,
+                                             eval_rig.task, policy);
+    const auto table = eval::main_table_markdown({cell});
+    std::ofstream(dir + "/eval_easy.md") << table << "\n" << eval::gait_table_markdown({cell});
+    std::ofstream(dir + "/eval_easy.csv") << eval::main_table_csv({cell});
+    std::cout << table << "\n";
+  }
+  std::cout << "run directory: " << dir << "\n  config.cfg      resolved configuration\n"
+            << "  log.csv         one row per iteration\n  curves/*.png    learning curves\n"
+            << "  checkpoint/     resume with: train --run-dir " << dir << " --resume\n"
+            << "  eval_easy.md    the Easy-tier evaluation\n";
+  if (smoke) std::filesystem::remove_all(dir);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const wmloco::Error& e) {
+    std::cerr << "train: " << e.what() << "\n";
+    return 2;
+  }
+}
