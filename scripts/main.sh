@@ -1,9 +1,14 @@
 #!/usr/bin/env bash
-# Installs the dependencies, builds wmloco and runs the main job on the built-in defaults.
+# Installs the dependencies, builds the train example and runs the main job: WM-LOCO on the
+# reference stepper with the default configuration for a 15-minute budget, then the Easy-tier
+# evaluation. Extra arguments go to the train program (e.g. --time-budget 3600).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
-cmake --build build -j "$(nproc)"
-echo "main job: the training runner is not built yet; running the consumer example instead"
-./build/examples/consumer_demo 2>/dev/null || cmake --build build --target wmloco_header_check
+cmake --build build -j "$(nproc)" --target train
+run_dir=runs/main
+if [[ -d "$run_dir" ]]; then
+  run_dir="runs/main-$(date +%Y%m%d-%H%M%S)"
+fi
+./build/examples/train --run-dir "$run_dir" --time-budget 900 "$@"

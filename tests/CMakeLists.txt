@@ -30,7 +30,7 @@ endforeach()
 # project-level checks: every public header on its own, the include graph, the installed package
 wmloco_add_header_checks(wmloco_header_check ${PROJECT_SOURCE_DIR}/include)
 add_test(NAME project.headers_compile_alone
-  COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target wmloco_header_check)
+  COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target wmloco_header_check --parallel 2)
 set_tests_properties(project.headers_compile_alone PROPERTIES LABELS "project")
 
 add_test(NAME project.include_graph_matches_design
