@@ -106,6 +106,7 @@ int run(int argc, char** argv) {
     f << "# resolved configuration of this run (load with --config)\n" << s.dump();
   }
 
+  Eigen::setNbThreads(c.gemm_threads);
   examples::ReferenceRig rig(c, c.env);
   train::Runner runner(c.train, c.agent, rig.task, examples::load_motion(c));
   if (resume) runner.load(dir + "/checkpoint");

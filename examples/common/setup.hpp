@@ -23,6 +23,8 @@ struct RunConfig {
   std::string model = std::string(WMLOCO_SOURCE_DIR) + "/models/unitree_g1/g1_12dof.xml";
   std::string motion = "";  ///< a wmloco-motion v1 CSV for the AMP prior; empty: the procedural walk
   int sim_threads = 0;      ///< 0: the same as env.threads
+  int gemm_threads = 1;     ///< Eigen's GEMM threads in the update (OpenMP); 1 avoids spinning
+                            ///< OpenMP workers competing with the env's thread pool
 };
 
 /// The defaults: the paper's settings scaled to a 2-core CPU (documented in README.md).
@@ -67,7 +69,12 @@ inline train::Settings make_settings(RunConfig& c) {
   s.add("rssm.free_nats", a.world_model.free_nats, "free nats per sample (0 = off)");
   s.add("rssm.reward_scale", a.world_model.reward_scale, "weight of the reward MSE");
   s.add("actor.experts", a.actor.experts, "actor MoE experts");
+  s.add("actor.expert_hidden", a.actor.expert_hidden, "actor expert MLP hidden sizes");
   s.add("critic.experts", a.critic.experts, "critic MoE experts");
+  s.add("critic.expert_hidden", a.critic.expert_hidden, "critic expert MLP hidden sizes");
+  s.add("agent.proprio_encoder_hidden", a.proprio_encoder_hidden, "proprio encoder hidden sizes");
+  s.add("rssm.decoder_hidden", a.world_model.decoder_hidden, "proprio/reward decoder hidden sizes");
+  s.add("amp.hidden", a.amp.hidden, "discriminator hidden sizes");
   auto& p = a.ppo;
   s.add("ppo.steps_per_env", p.steps_per_env, "T: steps collected per env per iteration");
   s.add("ppo.learning_epochs", p.learning_epochs, "epochs per update");
@@ -85,6 +92,7 @@ inline train::Settings make_settings(RunConfig& c) {
   s.add("env.num_envs", e.num_envs, "N parallel envs");
   s.add("env.threads", e.threads, "worker threads (sensors, rewards, physics)");
   s.add("env.sim_threads", c.sim_threads, "physics threads (0: env.threads)");
+  s.add("train.gemm_threads", c.gemm_threads, "Eigen GEMM threads in the update (OpenMP)");
   s.add("env.seed", e.seed, "root of the envs' random streams");
   s.add("env.schedule", e.schedule, "reward schedule: stairs or stones (set by terrain)");
   s.add("env.episode_length", e.termination.episode_length, "training time limit [s]");

@@ -44,8 +44,10 @@ struct Config {
   /// WMP stops the gradient (true).
   bool detach_features = false;
   // actor-critic
-  nn::MoeConfig actor{.in = 0, .out = 0, .experts = 4, .expert_hidden = {512, 256, 128}};
-  nn::MoeConfig critic{.in = 0, .out = 1, .experts = 4, .expert_hidden = {512, 256, 128}};
+  // the paper gives no sizes: 4 experts of [256, 128] each (one expert of rsl_rl's
+  // [512, 256, 128] costs as much as three of these, and four of those would dominate the update)
+  nn::MoeConfig actor{.in = 0, .out = 0, .experts = 4, .expert_hidden = {256, 128}};
+  nn::MoeConfig critic{.in = 0, .out = 1, .experts = 4, .expert_hidden = {256, 128}};
   double init_action_std = 1.0;  ///< rsl_rl's init_noise_std
   bool normalize_proprio = true;  ///< running normaliser on the proprio history (rsl_rl's)
   // learning

@@ -142,8 +142,22 @@ class Settings {
     return out;
   }
   template <class T>
+  struct is_vector : std::false_type {};
+  template <class T>
+  struct is_vector<std::vector<T>> : std::true_type {};
+
+  template <class T>
   static T parse(const std::string& key, const std::string& v) {
-    if constexpr (std::is_same_v<T, std::string>) {
+    if constexpr (is_vector<T>::value) {  // comma-separated list, e.g. layer sizes "256,128"
+      T out;
+      std::stringstream ss(v);
+      std::string item;
+      while (std::getline(ss, item, ','))
+        out.push_back(parse<typename T::value_type>(key, trim(item)));
+      WMLOCO_REQUIRE(!out.empty(), "setting '", key, "' needs a comma-separated list, got '", v,
+                     "'");
+      return out;
+    } else if constexpr (std::is_same_v<T, std::string>) {
       return v;
     } else if constexpr (std::is_same_v<T, bool>) {
       if (v == "true" || v == "1" || v == "on") return true;
@@ -163,7 +177,11 @@ class Settings {
   }
   template <class T>
   static std::string show(const T& v) {
-    if constexpr (std::is_same_v<T, std::string>) {
+    if constexpr (is_vector<T>::value) {
+      std::string out;
+      for (std::size_t i = 0; i < v.size(); ++i) out += (i ? "," : "") + show(v[i]);
+      return out;
+    } else if constexpr (std::is_same_v<T, std::string>) {
       return v;
     } else if constexpr (std::is_same_v<T, bool>) {
       return v ? "true" : "false";
