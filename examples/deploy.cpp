@@ -1,0 +1,146 @@
+// The inference-only agent in a 50 Hz control loop: the path a user copies onto the robot. Here
+// the robot is the reference stepper (1 env, the evaluation configuration on an easy-stairs
+// tile); on hardware the task's observations come from the robot's state estimator and depth
+// camera, and the actions go to the joint PD controllers. Prints the latency of the policy call
+// and of the whole control step (percentiles in µs, share of the 20 ms budget) and the weights.
+//
+//   deploy [--run-dir DIR] [--steps 500] [--config FILE] [--set key=value ...] [--smoke]
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "common/setup.hpp"
+
+using namespace wmloco;
+
+namespace {
+
+constexpr const char* usage =
+    "deploy: the inference-only policy in a 50 Hz loop on the reference stepper, with latency\n"
+    "  --run-dir DIR (a train run; without it: freshly initialised weights)  --steps N\n"
+    "  --config FILE  --set key=value  --smoke";
+
+// nearest-rank percentile of sorted samples
+double percentile(const std::vector<double>& sorted, double p) {
+  const auto k = static_cast<std::size_t>(std::ceil(p * double(sorted.size())));
+  return sorted[std::min(sorted.size() - 1, k > 0 ? k - 1 : 0)];
+}
+
+void print_latency(const char* what, std::vector<double> us, double budget_us) {
+  std::sort(us.begin(), us.end());
+  std::printf("%-13s p50 %8.0f  p90 %8.0f  p99 %8.0f  max %8.0f µs   p99 = %5.1f %% of %.0f ms\n",
+              what, percentile(us, 0.5), percentile(us, 0.9), percentile(us, 0.99), us.back(),
+              100 * percentile(us, 0.99) / budget_us, budget_us / 1000);
+}
+
+int run(int argc, char** argv) {
+  auto c = examples::default_config();
+  auto s = examples::make_settings(c);
+  long steps = 500;
+  s.add("deploy.steps", steps, "control steps to run");
+
+  // a run's resolved configuration first (the architecture must match its checkpoint)
+  std::string run_dir;
+  bool smoke = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--run-dir" && i + 1 < argc) run_dir = argv[i + 1];
+    smoke = smoke || arg == "--smoke";
+  }
+  if (smoke) run_dir.clear();
+  if (!run_dir.empty()) {
+    WMLOCO_REQUIRE(std::filesystem::exists(run_dir + "/config.cfg"), "no '", run_dir,
+                   "/config.cfg': is '", run_dir, "' a train run directory?");
+    s.load_file(run_dir + "/config.cfg");
+  }
+  std::vector<std::string> switches;
+  if (!examples::parse_command_line(argc, argv, s,
+                                    {{"--run-dir", "train.run_dir"}, {"--steps", "deploy.steps"}},
+                                    switches, {"--smoke"}, usage))
+    return 0;
+  if (smoke) steps = 50;
+  WMLOCO_REQUIRE(steps >= 1, "deploy.steps must be >= 1, got ", steps);
+
+  // one robot, one thread for everything: the robot's computer runs the loop alone
+  Eigen::setNbThreads(1);
+  const Index trained_envs = c.env.num_envs;
+  env::Config e = env::evaluation_config(terrain::Tier::easy, terrain::TerrainClass::stairs,
+                                         c.env, c.env.seed);
+  e.num_envs = 1;
+  e.threads = 1;
+  c.sim_threads = 1;
+  examples::ReferenceRig rig(c, e);
+  auto& task = rig.task;
+
+  // the model: the run's architecture, its checkpoint's weights (or fresh ones)
+  auto a = c.agent;
+  a.inputs = train::agent_inputs(task.spec(), c.agent.inputs);
+  auto model = agent::make_model<float>(a);
+  if (!run_dir.empty()) {
+    auto trainer = agent::make_trainer(model, trained_envs);  // holds the optimiser state only
+    agent::load_checkpoint(run_dir + "/checkpoint", model, trainer);
+    std::cout << "deploy: weights of " << run_dir << "/checkpoint\n";
+  } else {
+    std::cout << "deploy: freshly initialised weights (no --run-dir): latency only, the robot "
+                 "will not walk\n";
+  }
+  train::AgentPolicy<float> policy(model, 1);
+
+  // everything the loop touches is allocated here, before the first step
+  auto obs = env::Observations<float>::zeros(task.spec(), 1);
+  MatX<float> actions = MatX<float>::Zero(task.spec().action, 1);
+  env::StepInfo<float> info;
+  std::vector<double> policy_us, step_us;
+  policy_us.reserve(std::size_t(steps));
+  step_us.reserve(std::size_t(steps));
+  task.reset_all(obs);
+  policy.reset({0});
+
+  using clock = std::chrono::steady_clock;
+  const auto us = [](clock::time_point a0, clock::time_point a1) {
+    return std::chrono::duration<double, std::micro>(a1 - a0).count();
+  };
+  long episodes = 0;
+  for (long k = 0; k < steps; ++k) {
+    const auto t0 = clock::now();
+    policy.act(obs, actions);  // observations -> joint position targets
+    const auto t1 = clock::now();
+    task.step(actions, obs, info);  // the robot: PD control, physics, sensing, next observations
+    const auto t2 = clock::now();
+    policy_us.push_back(us(t0, t1));
+    step_us.push_back(us(t0, t2));
+    if (info.terminated[0] || info.truncated[0]) {  // the env restarted: forget the memory
+      policy.reset({0});
+      ++episodes;
+    }
+  }
+
+  const double budget_us = task.spec().control_dt * 1e6;
+  Index critic = 0;
+  for (const auto& t : model.arena.entries())
+    if (t.name.rfind("critic", 0) == 0) critic += t.rows * t.cols;
+  const auto bytes = model.arena.size() * Index(sizeof(float));
+  std::printf("%ld control steps at %.0f Hz (%ld episode ends), %s\n", steps,
+              1 / task.spec().control_dt, episodes, agent::name_of(c.agent.method));
+  print_latency("policy call", policy_us, budget_us);
+  print_latency("control step", step_us, budget_us);
+  std::printf("weights: %lld bytes (float32), %lld without the critic, which deployment "
+              "does not run\n",
+              static_cast<long long>(bytes),
+              static_cast<long long>(bytes - critic * Index(sizeof(float))));
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const wmloco::Error& e) {
+    std::cerr << "deploy: " << e.what() << "\n";
+    return 2;
+  }
+}
