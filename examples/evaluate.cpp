@@ -140,6 +140,8 @@ int run(int argc, char** argv) {
                                       : terrain_choice);
   const auto tiers = tiers_of(tier_choice);
 
+  WMLOCO_REQUIRE(smoke || std::filesystem::exists(checkpoint + "/state.json"), "no checkpoint in '",
+                 checkpoint, "' (train writes it every train.save_interval iterations)");
   std::optional<agent::Model<float>> model;
   std::vector<eval::CellSummary> cells;
   for (const auto cls : classes)
@@ -156,8 +158,6 @@ int run(int argc, char** argv) {
           auto trainer = agent::make_trainer(fresh, c.env.num_envs);
           agent::save_checkpoint(checkpoint, fresh, trainer);
         }
-        WMLOCO_REQUIRE(std::filesystem::exists(checkpoint + "/state.json"), "no checkpoint in '",
-                       checkpoint, "' (train writes it every train.save_interval iterations)");
         model = load_model(c, rig.task.spec(), checkpoint);
         std::cout << "evaluate: " << agent::name_of(c.agent.method) << " from " << checkpoint
                   << ", " << protocol.episodes << " episodes of " << protocol.time_limit_s
