@@ -108,7 +108,7 @@ int run(int argc, char** argv) {
        {"--episodes", "eval.episodes"}, {"--envs", "eval.envs"}},
       switches, {"--smoke"}, usage);
   if (!go) return 0;
-  WMLOCO_REQUIRE(smoke || !run_dir.empty() || has_config, "evaluate: --run-dir DIR is required "
+  WMLOCO_REQUIRE(smoke || !run_dir.empty() || has_config, "--run-dir DIR is required "
                  "(the directory train wrote: config.cfg and checkpoint/)");
   WMLOCO_REQUIRE(envs >= 0, "eval.envs must be >= 0, got ", envs);
 
