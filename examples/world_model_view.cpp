@@ -127,8 +127,13 @@ int run(int argc, char** argv) {
       tier_arg = value();
     else if (a == "--out")
       out_dir = value();
-    else if (a == "--envs")
-      envs = std::stoll(value());
+    else if (a == "--envs") {
+      const std::string v = value();
+      WMLOCO_REQUIRE(!v.empty() && v.size() < 6 &&
+                         v.find_first_not_of("0123456789") == std::string::npos,
+                     "--envs must be a positive integer, got '", v, "'");
+      envs = std::stoll(v);
+    }
     else
       WMLOCO_REQUIRE(false, "unknown option '", a, "'; usage: ", usage);
   }
