@@ -116,10 +116,7 @@ int run(int argc, char** argv) {
   protocol.episodes = episodes;
   std::string dir = c.train.run_dir;
   if (smoke) {  // seconds: a tiny untrained model through the save/load path, 2 short episodes
-    for (const char* kv : {"env.num_envs=4", "env.threads=1", "rssm.deter=32", "rssm.hidden=32",
-                           "actor.expert_hidden=32", "critic.expert_hidden=32",
-                           "rssm.decoder_hidden=32", "amp.hidden=32", "env.terrain.rows=2"})
-      s.apply(kv);
+    examples::apply_smoke_sizes(s);
     terrain_choice = "stairs";
     tier_choice = "easy";
     protocol.smoke = true;

@@ -79,13 +79,7 @@ int run(int argc, char** argv) {
   if (!go) return 0;
   const bool smoke = examples::has(switches, "--smoke"), resume = examples::has(switches, "--resume");
   if (smoke) {  // seconds, not minutes: tiny everything, a temporary run directory
-    for (const char* kv : {"env.num_envs=4", "env.threads=1", "train.iterations=2",
-                           "ppo.steps_per_env=4", "ppo.mini_batches=2", "ppo.learning_epochs=1",
-                           "rssm.deter=32", "rssm.hidden=32", "env.terrain.rows=2"})
-      s.apply(kv);
-    c.agent.actor.expert_hidden = c.agent.critic.expert_hidden = {32};
-    c.agent.world_model.decoder_hidden = {32};
-    c.agent.amp.hidden = {32};
+    examples::apply_smoke_sizes(s);
     c.train.run_dir = (std::filesystem::temp_directory_path() / "wmloco_train_smoke").string();
     std::filesystem::remove_all(c.train.run_dir);
   }

@@ -83,13 +83,7 @@ terrain::TerrainClass class_of(const std::string& terrain) {
 void write_smoke_run(const std::string& dir) {
   auto c = examples::default_config();
   auto s = examples::make_settings(c);
-  for (const char* kv : {"env.num_envs=4", "env.threads=1", "ppo.steps_per_env=4",
-                         "ppo.mini_batches=2", "ppo.learning_epochs=1", "rssm.deter=32",
-                         "rssm.hidden=32", "env.terrain.rows=2"})
-    s.apply(kv);
-  c.agent.actor.expert_hidden = c.agent.critic.expert_hidden = {32};
-  c.agent.world_model.decoder_hidden = {32};
-  c.agent.amp.hidden = {32};
+  examples::apply_smoke_sizes(s);
   examples::resolve_terrain(c);
   std::filesystem::create_directories(dir);
   std::ofstream(dir + "/config.cfg") << "# world_model_view --smoke\n" << s.dump();

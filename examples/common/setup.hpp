@@ -112,6 +112,17 @@ inline train::Settings make_settings(RunConfig& c) {
   return s;
 }
 
+/// The sizes of every example's --smoke run: a few envs, two iterations of four steps, small
+/// networks — seconds, not minutes.
+inline void apply_smoke_sizes(train::Settings& s) {
+  for (const char* kv : {"env.num_envs=4", "env.threads=1", "train.iterations=2",
+                         "ppo.steps_per_env=4", "ppo.mini_batches=2", "ppo.learning_epochs=1",
+                         "rssm.deter=32", "rssm.hidden=32", "rssm.decoder_hidden=32",
+                         "actor.expert_hidden=32", "critic.expert_hidden=32", "amp.hidden=32",
+                         "env.terrain.rows=2"})
+    s.apply(kv);
+}
+
 /// Applies the terrain choice to the env configuration (grid columns and reward schedule).
 inline void resolve_terrain(RunConfig& c) {
   using terrain::TerrainClass;
