@@ -22,13 +22,6 @@ constexpr const char* usage =
     "  --run-dir DIR  --terrain stairs|gap|stones|all  --tier easy|medium|hard|all\n"
     "  --episodes N (>= 50)  --envs N  --config FILE  --set key=value  --smoke";
 
-terrain::TerrainClass env_class(eval::TerrainClass t) {
-  switch (t) {
-    case eval::TerrainClass::gap: return terrain::TerrainClass::gap;
-    case eval::TerrainClass::stepping_stones: return terrain::TerrainClass::stones;
-    default: return terrain::TerrainClass::stairs;
-  }
-}
 terrain::Tier env_tier(eval::Tier t) {
   switch (t) {
     case eval::Tier::medium: return terrain::Tier::medium;
@@ -143,7 +136,8 @@ int run(int argc, char** argv) {
   std::vector<eval::CellSummary> cells;
   for (const auto cls : classes)
     for (const auto tier : tiers) {
-      env::Config e = env::evaluation_config(env_tier(tier), env_class(cls), c.env, c.env.seed);
+      env::Config e =
+          env::evaluation_config(env_tier(tier), examples::env_class(cls), c.env, c.env.seed);
       e.num_envs = envs > 0 ? envs : std::min<Index>(c.env.num_envs, protocol.episodes);
       if (smoke) e.termination.episode_length = protocol.time_limit_s;
       examples::ReferenceRig rig(c, e);

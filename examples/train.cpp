@@ -5,14 +5,13 @@
 //   train [--method wmloco|ppo] [--terrain stairs|gap|stones|mixed] [--envs N] [--threads T]
 //         [--iterations K] [--seed S] [--run-dir DIR] [--time-budget SECONDS]
 //         [--config FILE] [--set key=value ...] [--resume] [--no-eval] [--smoke]
-#include <unistd.h>
-
 #include <atomic>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <unistd.h>
 
 #include "common/setup.hpp"
 
@@ -33,13 +32,6 @@ eval::TerrainClass eval_class(const std::string& terrain) {
   if (terrain == "gap") return eval::TerrainClass::gap;
   if (terrain == "stones") return eval::TerrainClass::stepping_stones;
   return eval::TerrainClass::stairs;
-}
-terrain::TerrainClass env_class(eval::TerrainClass t) {
-  switch (t) {
-    case eval::TerrainClass::gap: return terrain::TerrainClass::gap;
-    case eval::TerrainClass::stepping_stones: return terrain::TerrainClass::stones;
-    default: return terrain::TerrainClass::stairs;
-  }
 }
 
 // the curves the README promises, from the logged history
@@ -69,30 +61,39 @@ int run(int argc, char** argv) {
   auto c = examples::default_config();
   auto s = examples::make_settings(c);
   std::vector<std::string> switches;
-  const bool go = examples::parse_command_line(
-      argc, argv, s,
-      {{"--method", "method"}, {"--terrain", "terrain"}, {"--envs", "env.num_envs"},
-       {"--threads", "env.threads"}, {"--iterations", "train.iterations"}, {"--seed", "seed"},
-       {"--run-dir", "train.run_dir"}, {"--time-budget", "train.time_budget_s"},
-       {"--backend", "backend"}},
-      switches, {"--resume", "--no-eval", "--smoke"}, usage);
+  const bool go =
+      examples::parse_command_line(argc, argv, s,
+                                   {{"--method", "method"},
+                                    {"--terrain", "terrain"},
+                                    {"--envs", "env.num_envs"},
+                                    {"--threads", "env.threads"},
+                                    {"--iterations", "train.iterations"},
+                                    {"--seed", "seed"},
+                                    {"--run-dir", "train.run_dir"},
+                                    {"--time-budget", "train.time_budget_s"},
+                                    {"--backend", "backend"}},
+                                   switches, {"--resume", "--no-eval", "--smoke"}, usage);
   if (!go) return 0;
-  const bool smoke = examples::has(switches, "--smoke"), resume = examples::has(switches, "--resume");
+  const bool smoke = examples::has(switches, "--smoke"),
+             resume = examples::has(switches, "--resume");
   if (smoke) {  // seconds, not minutes: tiny everything, a temporary run directory
     examples::apply_smoke_sizes(s);
     c.train.run_dir = (std::filesystem::temp_directory_path() / "wmloco_train_smoke").string();
     std::filesystem::remove_all(c.train.run_dir);
   }
-  WMLOCO_REQUIRE(c.backend == "reference",
-                 "backend '", c.backend, "': train runs on the reference stepper; the MuJoCo "
+  WMLOCO_REQUIRE(c.backend == "reference", "backend '", c.backend,
+                 "': train runs on the reference stepper; the MuJoCo "
                  "binding is examples/bind_mujoco.cpp (not wired into train yet)");
   examples::resolve_terrain(c);
   const std::string dir = c.train.run_dir;
   if (resume)
-    WMLOCO_REQUIRE(std::filesystem::exists(dir + "/checkpoint/state.json"), "--resume: no "
-                   "checkpoint in '", dir, "/checkpoint'");
+    WMLOCO_REQUIRE(std::filesystem::exists(dir + "/checkpoint/state.json"),
+                   "--resume: no "
+                   "checkpoint in '",
+                   dir, "/checkpoint'");
   else
-    WMLOCO_REQUIRE(!std::filesystem::exists(dir), "run directory '", dir, "' exists: pass "
+    WMLOCO_REQUIRE(!std::filesystem::exists(dir), "run directory '", dir,
+                   "' exists: pass "
                    "--resume to continue it, or choose another --run-dir");
   std::filesystem::create_directories(dir);
   {
@@ -108,9 +109,9 @@ int run(int argc, char** argv) {
   const bool tty = isatty(STDOUT_FILENO);
   std::ofstream csv(dir + "/log.csv", resume ? std::ios::app : std::ios::trunc);
   std::vector<train::IterationLog> logs;
-  std::cout << "wmloco train: " << agent::name_of(c.agent.method) << " on '" << c.terrain
-            << "', " << c.env.num_envs << " envs, " << c.env.threads << " threads, "
-            << c.train.iterations << " iterations, run directory " << dir << "\n";
+  std::cout << "wmloco train: " << agent::name_of(c.agent.method) << " on '" << c.terrain << "', "
+            << c.env.num_envs << " envs, " << c.env.threads << " threads, " << c.train.iterations
+            << " iterations, run directory " << dir << "\n";
   runner.run(
       [&](const train::IterationLog& l) {
         if (logs.empty() && !resume) csv << train::csv_header(l.term_names);
@@ -122,8 +123,9 @@ int run(int argc, char** argv) {
                                             agent::name_of(c.agent.method));
         else
           std::printf("it %lld/%lld  return %.2f  length %.0f  level %.2f  %.0f steps/s  ETA %s\n",
-                      static_cast<long long>(l.iteration), static_cast<long long>(l.total_iterations),
-                      l.mean_return, l.mean_episode_length, l.mean_terrain_level,
+                      static_cast<long long>(l.iteration),
+                      static_cast<long long>(l.total_iterations), l.mean_return,
+                      l.mean_episode_length, l.mean_terrain_level,
                       double(runner.steps_per_iteration()) / (l.collection_s + l.learning_s),
                       train::format_duration(l.eta_s).c_str());
         std::fflush(stdout);
@@ -134,7 +136,8 @@ int run(int argc, char** argv) {
 
   if (!examples::has(switches, "--no-eval")) {
     const auto cls = eval_class(c.terrain);
-    env::Config e = env::evaluation_config(terrain::Tier::easy, env_class(cls), c.env, c.env.seed);
+    env::Config e =
+        env::evaluation_config(terrain::Tier::easy, examples::env_class(cls), c.env, c.env.seed);
     e.num_envs = smoke ? 2 : std::min<Index>(c.env.num_envs, 50);
     eval::ProtocolConfig protocol;
     protocol.smoke = smoke;
@@ -142,11 +145,12 @@ int run(int argc, char** argv) {
     if (smoke) protocol.time_limit_s = e.termination.episode_length = 1.0;
     examples::ReferenceRig eval_rig(c, e);
     train::AgentPolicy<float> policy(runner.model(), e.num_envs);
-    const auto method = c.agent.method == agent::Method::ppo ? eval::Method::ppo : eval::Method::wm_loco;
+    const auto method =
+        c.agent.method == agent::Method::ppo ? eval::Method::ppo : eval::Method::wm_loco;
     std::cout << "evaluating at the Easy tier (" << protocol.episodes << " episodes, held-out "
               << "terrain, no pushes, no randomisation, " << protocol.time_limit_s << " s)...\n";
-    const auto cell = eval::evaluate_setting({method, cls, eval::Tier::easy}, protocol,
-                                             eval_rig.task, policy);
+    const auto cell =
+        eval::evaluate_setting({method, cls, eval::Tier::easy}, protocol, eval_rig.task, policy);
     const auto table = eval::main_table_markdown({cell});
     std::ofstream(dir + "/eval_easy.md") << table << "\n" << eval::gait_table_markdown({cell});
     std::ofstream(dir + "/eval_easy.csv") << eval::main_table_csv({cell});

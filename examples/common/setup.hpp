@@ -21,10 +21,11 @@ struct RunConfig {
   std::string terrain = "stairs";  ///< stairs | gap | stones | mixed
   std::string backend = "reference";
   std::string model = std::string(WMLOCO_SOURCE_DIR) + "/models/unitree_g1/g1_12dof.xml";
-  std::string motion = "";  ///< a wmloco-motion v1 CSV for the AMP prior; empty: the procedural walk
-  int sim_threads = 0;      ///< 0: the same as env.threads
-  int gemm_threads = 1;     ///< Eigen's GEMM threads in the update (OpenMP); 1 avoids spinning
-                            ///< OpenMP workers competing with the env's thread pool
+  std::string motion =
+      "";                ///< a wmloco-motion v1 CSV for the AMP prior; empty: the procedural walk
+  int sim_threads = 0;   ///< 0: the same as env.threads
+  int gemm_threads = 1;  ///< Eigen's GEMM threads in the update (OpenMP); 1 avoids spinning
+                         ///< OpenMP workers competing with the env's thread pool
 };
 
 /// The defaults: the paper's settings scaled to a 2-core CPU (documented in README.md).
@@ -43,13 +44,17 @@ inline train::Settings make_settings(RunConfig& c) {
   auto& a = c.agent;
   s.add_choice(
       "method", {"wmloco", "ppo"},
-      [&a](const std::string& v) { a.method = v == "ppo" ? agent::Method::ppo : agent::Method::wmloco; },
+      [&a](const std::string& v) {
+        a.method = v == "ppo" ? agent::Method::ppo : agent::Method::wmloco;
+      },
       [&a] { return std::string(agent::name_of(a.method)); }, "which agent");
-  s.add_choice("terrain", {"stairs", "gap", "stones", "mixed"},
-               [&c](const std::string& v) { c.terrain = v; }, [&c] { return c.terrain; },
-               "training terrain: a flat column and the class's column (mixed: all classes)");
-  s.add_choice("backend", {"reference", "mujoco"}, [&c](const std::string& v) { c.backend = v; },
-               [&c] { return c.backend; }, "the simulator");
+  s.add_choice(
+      "terrain", {"stairs", "gap", "stones", "mixed"},
+      [&c](const std::string& v) { c.terrain = v; }, [&c] { return c.terrain; },
+      "training terrain: a flat column and the class's column (mixed: all classes)");
+  s.add_choice(
+      "backend", {"reference", "mujoco"}, [&c](const std::string& v) { c.backend = v; },
+      [&c] { return c.backend; }, "the simulator");
   s.add("model", c.model, "the G1 12-DoF MJCF file");
   s.add("motion", c.motion, "AMP motion clip (wmloco-motion v1 CSV); empty: procedural walk");
   s.add("seed", a.seed, "seed of the agent, the trainer and (via env.seed) the envs");
@@ -107,19 +112,20 @@ inline train::Settings make_settings(RunConfig& c) {
   s.add("train.save_interval", c.train.save_interval, "checkpoint every K iterations");
   s.add("train.run_dir", c.train.run_dir, "run directory (logs, curves, checkpoint)");
   s.add("train.time_budget_s", c.train.time_budget_s, "stop after this wall time (0: none)");
-  s.add_prefix("rewards.", [&e](const std::string& kv) { e.reward_overrides.push_back(kv); },
-               "reward weight override, <w> or none (rewards.<term>=<w|none>)");
+  s.add_prefix(
+      "rewards.", [&e](const std::string& kv) { e.reward_overrides.push_back(kv); },
+      "reward weight override, <w> or none (rewards.<term>=<w|none>)");
   return s;
 }
 
 /// The sizes of every example's --smoke run: a few envs, two iterations of four steps, small
 /// networks — seconds, not minutes.
 inline void apply_smoke_sizes(train::Settings& s) {
-  for (const char* kv : {"env.num_envs=4", "env.threads=1", "train.iterations=2",
-                         "ppo.steps_per_env=4", "ppo.mini_batches=2", "ppo.learning_epochs=1",
-                         "rssm.deter=32", "rssm.hidden=32", "rssm.decoder_hidden=32",
-                         "actor.expert_hidden=32", "critic.expert_hidden=32", "amp.hidden=32",
-                         "env.terrain.rows=2"})
+  for (const char* kv :
+       {"env.num_envs=4", "env.threads=1", "train.iterations=2", "ppo.steps_per_env=4",
+        "ppo.mini_batches=2", "ppo.learning_epochs=1", "rssm.deter=32", "rssm.hidden=32",
+        "rssm.decoder_hidden=32", "actor.expert_hidden=32", "critic.expert_hidden=32",
+        "amp.hidden=32", "env.terrain.rows=2"})
     s.apply(kv);
 }
 
@@ -136,6 +142,18 @@ inline void resolve_terrain(RunConfig& c) {
   auto& cur = c.env.terrain.curriculum;
   cur.num_levels = c.env.terrain.world.levels.num_rows;
   cur.max_init_level = std::min(cur.max_init_level, cur.num_levels - 1);
+}
+
+/// The terrain generator's class of an evaluation table's terrain.
+inline terrain::TerrainClass env_class(eval::TerrainClass t) {
+  switch (t) {
+    case eval::TerrainClass::gap:
+      return terrain::TerrainClass::gap;
+    case eval::TerrainClass::stepping_stones:
+      return terrain::TerrainClass::stones;
+    default:
+      return terrain::TerrainClass::stairs;
+  }
 }
 
 /// The G1 as the reference stepper wants it.
@@ -171,8 +189,7 @@ inline amp::MotionLibrary load_motion(const RunConfig& c) {
 inline bool parse_command_line(int argc, char** argv, train::Settings& s,
                                const std::vector<std::pair<std::string, std::string>>& flags,
                                std::vector<std::string>& switches,
-                               const std::vector<std::string>& known_switches,
-                               const char* usage) {
+                               const std::vector<std::string>& known_switches, const char* usage) {
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     auto value = [&]() -> std::string {

@@ -1,7 +1,7 @@
-#include <catch2/catch.hpp>
-
 #include <cmath>
 #include <filesystem>
+
+#include <catch2/catch.hpp>
 
 #include <wmloco/agent.hpp>
 
@@ -43,8 +43,12 @@ agent::Config tiny(agent::Method method) {
 struct FakeObs {
   MatX<float> proprio, depth, command, privileged, frame, amp;
   FakeObs(const agent::Config& c, Index n, core::Rng& rng)
-      : proprio(c.inputs.proprio, n), depth(64, n), command(3, n), privileged(2, n),
-        frame(c.inputs.proprio_frame, n), amp(2 * c.inputs.amp_state, n) {
+      : proprio(c.inputs.proprio, n),
+        depth(64, n),
+        command(3, n),
+        privileged(2, n),
+        frame(c.inputs.proprio_frame, n),
+        amp(2 * c.inputs.amp_state, n) {
     rng.fill_normal(proprio);
     rng.fill_uniform(depth, 0.0f, 1.0f);
     rng.fill_normal(command);
@@ -90,7 +94,8 @@ agent::Batch<float> whole_rollout(const agent::Rollout<float>& r) {
   b.wm_reward = st.observations[agent::g_wm_reward];
   b.actions = st.actions;
   b.starts.resize(1, st.steps * st.envs);
-  for (Index t = 0; t < st.steps; ++t) b.starts.middleCols(t * st.envs, st.envs) = st.episode_starts.row(t);
+  for (Index t = 0; t < st.steps; ++t)
+    b.starts.middleCols(t * st.envs, st.envs) = st.episode_starts.row(t);
   b.initial_deter = r.initial_deter;
   b.initial_stoch = r.initial_stoch;
   return b;
@@ -266,7 +271,8 @@ TEST_CASE("a checkpoint restores the exact training state; another architecture 
   // the baseline cannot load a WM-LOCO checkpoint; a larger network neither
   auto p = agent::make_model<float>(tiny(agent::Method::ppo));
   auto tp = agent::make_trainer(p, 4);
-  CHECK_THROWS_WITH(agent::load_checkpoint(dir.string(), p, tp), Catch::Contains("method 'wmloco'"));
+  CHECK_THROWS_WITH(agent::load_checkpoint(dir.string(), p, tp),
+                    Catch::Contains("method 'wmloco'"));
   auto wide_cfg = tiny(agent::Method::wmloco);
   wide_cfg.proprio_embed = 9;
   auto w = agent::make_model<float>(wide_cfg);

@@ -1,9 +1,8 @@
 #include <catch2/catch.hpp>
 
+#include "support/fixture.hpp"
 #include <wmloco/amp.hpp>
 #include <wmloco/nn/adam.hpp>
-
-#include "support/fixture.hpp"
 
 using namespace wmloco;
 namespace ad = wmloco::autodiff;
@@ -136,8 +135,8 @@ TEST_CASE("expert pairs interpolate the clip at the control period", "[amp][expe
   amp::sample_pairs(lib, 0.02, pairs, rng);
   for (Index k = 0; k < pairs.cols(); ++k) {
     CHECK((pairs.col(k).segment(30, 12) - pairs.col(k).head(12) - 0.02 * b).norm() < 1e-9);
-    CHECK((pairs.col(k).segment(18, 12) - b).norm() < 1e-9);          // joint velocity
-    CHECK(pairs(12, k) == Approx(0.5));                                // base forward speed
+    CHECK((pairs.col(k).segment(18, 12) - b).norm() < 1e-9);  // joint velocity
+    CHECK(pairs(12, k) == Approx(0.5));                       // base forward speed
   }
   // the sampled times spread over the clip
   CHECK(pairs.row(0).minCoeff() < 0.2 * b(0) * clip.duration());

@@ -1,7 +1,7 @@
-#include <catch2/catch.hpp>
-
 #include <cmath>
 #include <sstream>
+
+#include <catch2/catch.hpp>
 
 #include <wmloco/amp/motion.hpp>
 
@@ -9,7 +9,8 @@ using namespace wmloco;
 
 namespace {
 std::string csv_with(const std::string& body) {
-  return "# wmloco-motion v1\n# fps: 10\nroot_x,root_y,root_z,root_qw,root_qx,root_qy,root_qz,j0\n" +
+  return "# wmloco-motion v1\n# fps: "
+         "10\nroot_x,root_y,root_z,root_qw,root_qx,root_qy,root_qz,j0\n" +
          body;
 }
 std::string error_of(const std::string& text) {

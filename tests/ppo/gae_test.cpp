@@ -1,6 +1,6 @@
-#include <catch2/catch.hpp>
-
 #include <cmath>
+
+#include <catch2/catch.hpp>
 
 #include <wmloco/core/rng.hpp>
 #include <wmloco/ppo/gae.hpp>
@@ -68,7 +68,7 @@ TEST_CASE("time-outs add the discounted value of the truncated state", "[ppo][ga
 TEST_CASE("normalised advantages have zero mean and unit (unbiased) std", "[ppo][gae]") {
   core::Rng rng(8);
   MatX<float> r(24, 16), d = MatX<float>::Zero(24, 16), v(24, 16), last(1, 16), ret(24, 16),
-      adv(24, 16);
+                         adv(24, 16);
   rng.fill_normal(r, 3.0f);
   rng.fill_normal(v);
   rng.fill_normal(last);

@@ -1,7 +1,7 @@
-#include <catch2/catch.hpp>
-
 #include <algorithm>
 #include <cmath>
+
+#include <catch2/catch.hpp>
 
 #include <wmloco/nn/adam.hpp>
 #include <wmloco/nn/gaussian.hpp>
@@ -20,7 +20,8 @@ struct PointMass {
   MatX<float> state;  // [2 × N]
   std::vector<int> age;
   core::Rng rng;
-  explicit PointMass(Index n, std::uint64_t seed) : state(2, n), age(static_cast<std::size_t>(n)), rng(seed) {
+  explicit PointMass(Index n, std::uint64_t seed)
+      : state(2, n), age(static_cast<std::size_t>(n)), rng(seed) {
     for (Index e = 0; e < n; ++e) reset(e);
   }
   void reset(Index e) {
@@ -114,14 +115,14 @@ TEST_CASE("PPO learns to bring a point mass to rest at the origin", "[ppo][learn
         const auto x = t.view(obs);
         const auto mean = nn::forward(t, arena, actor, x);
         const auto terms = ppo::ppo_loss(
-            cfg, t, nn::log_prob(t, arena, dist, mean, t.view(act)), nn::forward(t, arena, critic, x),
-            nn::entropy(t, arena, dist),
+            cfg, t, nn::log_prob(t, arena, dist, mean, t.view(act)),
+            nn::forward(t, arena, critic, x), nn::entropy(t, arena, dist),
             ppo::LossTargets<float>{t.view(old_lp), t.view(adv), t.view(ret), t.view(old_v)});
         const MatX<float> new_mean = t.value(mean);
         const MatX<float> new_std =
             MatX<float>::Constant(1, cols, std::exp(arena.value(dist.log_std)(0, 0)));
-        adam.lr = ppo::adapt_learning_rate(cfg, adam.lr,
-                                           ppo::mean_gaussian_kl(old_mean, old_std, new_mean, new_std));
+        adam.lr = ppo::adapt_learning_rate(
+            cfg, adam.lr, ppo::mean_gaussian_kl(old_mean, old_std, new_mean, new_std));
         arena.zero_grad();
         t.backward(terms.total);
         nn::clip_grad_norm(arena, float(cfg.max_grad_norm));

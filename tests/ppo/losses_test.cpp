@@ -1,10 +1,9 @@
 #include <catch2/catch.hpp>
 
+#include "support/fixture.hpp"
 #include <wmloco/autodiff.hpp>
 #include <wmloco/ppo/gae.hpp>
 #include <wmloco/ppo/losses.hpp>
-
-#include "support/fixture.hpp"
 
 using namespace wmloco;
 namespace ad = wmloco::autodiff;
@@ -18,9 +17,9 @@ ppo::LossTerms build(ad::Tape<S>& t, ad::Var mean, ad::Var log_std, ad::Var valu
   const auto std_dev = ad::exp(t, log_std);
   const auto log_prob = ad::gaussian_log_prob(t, c("actions"), mean, std_dev);
   const auto entropy = ad::gaussian_entropy(t, std_dev);
-  return ppo::ppo_loss(ppo::Config{}, t, log_prob, value, entropy,
-                       ppo::LossTargets<S>{c("old_log_prob"), c("advantages"), c("returns"),
-                                           c("old_values")});
+  return ppo::ppo_loss(
+      ppo::Config{}, t, log_prob, value, entropy,
+      ppo::LossTargets<S>{c("old_log_prob"), c("advantages"), c("returns"), c("old_values")});
 }
 
 double rel_err(const MatX<double>& a, const MatX<double>& b) {
@@ -28,17 +27,17 @@ double rel_err(const MatX<double>& a, const MatX<double>& b) {
 }
 }  // namespace
 
-TEST_CASE("the PPO loss and its gradients match the PyTorch reference in float",
-          "[ppo][losses]") {
+TEST_CASE("the PPO loss and its gradients match the PyTorch reference in float", "[ppo][losses]") {
   const auto f = test::load_fixture("tests/ppo/data/ppo_loss.txt");
-  MatX<float> mean = test::get(f, "mean").cast<float>(), log_std = test::get(f, "log_std").cast<float>(),
+  MatX<float> mean = test::get(f, "mean").cast<float>(),
+              log_std = test::get(f, "log_std").cast<float>(),
               value = test::get(f, "value").cast<float>();
   MatX<float> d_mean = MatX<float>::Zero(mean.rows(), mean.cols()),
               d_log_std = MatX<float>::Zero(log_std.rows(), 1),
               d_value = MatX<float>::Zero(1, value.cols());
   ad::Tape<float> t;
-  const auto terms = build(t, t.param(mean, d_mean), t.param(log_std, d_log_std),
-                           t.param(value, d_value), f);
+  const auto terms =
+      build(t, t.param(mean, d_mean), t.param(log_std, d_log_std), t.param(value, d_value), f);
   t.backward(terms.total);
   CHECK(t.scalar(terms.surrogate) == Approx(test::get(f, "surrogate_loss")(0, 0)).epsilon(1e-4));
   CHECK(t.scalar(terms.value) == Approx(test::get(f, "value_loss")(0, 0)).epsilon(1e-4));

@@ -1,6 +1,6 @@
-#include <catch2/catch.hpp>
-
 #include <set>
+
+#include <catch2/catch.hpp>
 
 #include <wmloco/core/rng.hpp>
 #include <wmloco/nn/normalizer.hpp>
@@ -11,12 +11,12 @@ using namespace wmloco;
 
 TEST_CASE("the adaptive learning rate follows rsl_rl's rule", "[ppo][schedule]") {
   const ppo::Config cfg;
-  CHECK(ppo::adapt_learning_rate(cfg, 1e-3, 0.03) == Approx(1e-3 / 1.5));   // > 2·0.01
-  CHECK(ppo::adapt_learning_rate(cfg, 1e-3, 0.004) == Approx(1.5e-3));      // < 0.01 / 2
-  CHECK(ppo::adapt_learning_rate(cfg, 1e-3, 0.01) == Approx(1e-3));         // in band
-  CHECK(ppo::adapt_learning_rate(cfg, 1e-3, 0.0) == Approx(1e-3));          // KL 0: unchanged
-  CHECK(ppo::adapt_learning_rate(cfg, 1.2e-5, 1.0) == Approx(1e-5));        // floor
-  CHECK(ppo::adapt_learning_rate(cfg, 9e-3, 1e-4) == Approx(1e-2));         // cap
+  CHECK(ppo::adapt_learning_rate(cfg, 1e-3, 0.03) == Approx(1e-3 / 1.5));  // > 2·0.01
+  CHECK(ppo::adapt_learning_rate(cfg, 1e-3, 0.004) == Approx(1.5e-3));     // < 0.01 / 2
+  CHECK(ppo::adapt_learning_rate(cfg, 1e-3, 0.01) == Approx(1e-3));        // in band
+  CHECK(ppo::adapt_learning_rate(cfg, 1e-3, 0.0) == Approx(1e-3));         // KL 0: unchanged
+  CHECK(ppo::adapt_learning_rate(cfg, 1.2e-5, 1.0) == Approx(1e-5));       // floor
+  CHECK(ppo::adapt_learning_rate(cfg, 9e-3, 1e-4) == Approx(1e-2));        // cap
   ppo::Config fixed;
   fixed.schedule_adaptive = false;
   CHECK(ppo::adapt_learning_rate(fixed, 1e-3, 1.0) == 1e-3);

@@ -1,6 +1,6 @@
-#include <catch2/catch.hpp>
-
 #include <cmath>
+
+#include <catch2/catch.hpp>
 
 #include <wmloco/nn/adam.hpp>
 #include <wmloco/rssm.hpp>
@@ -58,7 +58,8 @@ struct Sequence {
 
 template <class S>
 rssm::LossTerms build_loss(const rssm::Config& c, ad::Tape<S>& t, nn::ParamArena<S>& arena,
-                           const rssm::Weights& w, const Sequence<S>& seq, std::uint64_t noise_seed) {
+                           const rssm::Weights& w, const Sequence<S>& seq,
+                           std::uint64_t noise_seed) {
   core::Rng rng(noise_seed);
   MatX<S> noise(c.noise_size(), seq.T * seq.B);
   rssm::draw_noise(c, noise, rng);
@@ -147,8 +148,7 @@ TEST_CASE("an episode start resets the state to the learned initial one", "[rssm
   const auto w = rssm::make_weights(c, arena, "wm", init);
   init.fill_normal(arena.values(), 0.3);
   ad::Tape<double> t;
-  MatX<double> e(c.embed, 1), a(c.action_input(), 1), garbage_h(c.deter, 1),
-      garbage_z(c.stoch, 1);
+  MatX<double> e(c.embed, 1), a(c.action_input(), 1), garbage_h(c.deter, 1), garbage_z(c.stoch, 1);
   init.fill_normal(e);
   init.fill_normal(a);
   init.fill_normal(garbage_h, 5.0);
@@ -156,10 +156,9 @@ TEST_CASE("an episode start resets the state to the learned initial one", "[rssm
   MatX<double> noise(c.noise_size(), 1);
   init.fill_normal(noise);
   // a start after an arbitrary state …
-  const auto after = rssm::observe_step(c, t, arena, w,
-                                        rssm::TapeState{t.constant(garbage_h), t.constant(garbage_z)},
-                                        t.constant(a), t.constant(e),
-                                        t.constant(MatX<double>::Ones(1, 1)), noise);
+  const auto after = rssm::observe_step(
+      c, t, arena, w, rssm::TapeState{t.constant(garbage_h), t.constant(garbage_z)}, t.constant(a),
+      t.constant(e), t.constant(MatX<double>::Ones(1, 1)), noise);
   // … equals the first step of a fresh episode with zero previous action
   const auto fresh = rssm::observe_step(c, t, arena, w, rssm::initial_state(c, t, arena, w, 1),
                                         t.constant(MatX<double>::Zero(c.action_input(), 1)),
@@ -198,16 +197,18 @@ TEST_CASE("the categorical latent is one-hot per group with straight-through gra
   ad::Tape<double> t3;
   MatX<double> other = logits;
   other(0, 0) += 1.0;
-  const MatX<double> same = t3.value(rssm::kl_divergence(c, t3, t3.constant(logits),
-                                                         t3.constant(logits)));
-  const MatX<double> diff = t3.value(rssm::kl_divergence(c, t3, t3.constant(logits),
-                                                         t3.constant(other)));
+  const MatX<double> same =
+      t3.value(rssm::kl_divergence(c, t3, t3.constant(logits), t3.constant(logits)));
+  const MatX<double> diff =
+      t3.value(rssm::kl_divergence(c, t3, t3.constant(logits), t3.constant(other)));
   CHECK(same.cwiseAbs().maxCoeff() < 1e-12);
   CHECK(diff(0, 0) > 1e-4);
 }
 
-TEST_CASE("the RSSM learns a hidden-phase sequence: reconstruction falls and the prior "
-          "catches up with the posterior", "[rssm][learning]") {
+TEST_CASE(
+    "the RSSM learns a hidden-phase sequence: reconstruction falls and the prior "
+    "catches up with the posterior",
+    "[rssm][learning]") {
   // o_t = (sin(ωt + φ), cos(ωt + φ)) with a random phase per sequence: the posterior sees o_t;
   // the prior can predict z_t only if h_t has carried the phase forward
   rssm::Config c;
@@ -277,7 +278,7 @@ TEST_CASE("the RSSM learns a hidden-phase sequence: reconstruction falls and the
   core::Rng eval_again(99);
   const auto [mse1, kl1] = run(false, eval_again);
   INFO("proprio MSE " << mse0 << " -> " << mse1 << ", KL " << kl0 << " -> " << kl1
-                       << ", open-loop prior MSE " << prior_mse);
+                      << ", open-loop prior MSE " << prior_mse);
   // bounds hold for init seeds 1-4 and 2026 (all land at MSE 0.03-0.05, KL ratio 0.2-0.31);
   // the signal's variance is 0.5 per feature, what a model without memory would score
   CHECK(mse1 < 0.08);

@@ -1,8 +1,8 @@
-#include <catch2/catch.hpp>
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+
+#include <catch2/catch.hpp>
 
 #include <wmloco/train.hpp>
 

@@ -48,13 +48,14 @@ Model<S> make_model(const Config& config) {
   const auto& c = m.cfg;
   WMLOCO_REQUIRE(!c.has_world_model() || c.world_model.interval == 1,
                  "agent: rssm.interval > 1 (WMP's slower world model) is not supported by the "
-                 "agent yet, got ", c.world_model.interval);
+                 "agent yet, got ",
+                 c.world_model.interval);
   core::Rng rng(c.seed, 0xA6E17);
-  m.proprio_encoder = nn::make_mlp(
-      m.arena, "proprio_encoder",
-      nn::MlpConfig{c.inputs.proprio, c.proprio_encoder_hidden, c.proprio_embed,
-                    nn::Activation::elu, nn::Activation::elu},
-      rng);
+  m.proprio_encoder =
+      nn::make_mlp(m.arena, "proprio_encoder",
+                   nn::MlpConfig{c.inputs.proprio, c.proprio_encoder_hidden, c.proprio_embed,
+                                 nn::Activation::elu, nn::Activation::elu},
+                   rng);
   m.depth_encoder = nn::make_conv_encoder(m.arena, "depth_encoder", c.inputs.depth, rng);
   if (c.has_world_model()) m.world_model = rssm::make_weights(c.world_model, m.arena, "wm", rng);
   m.actor = nn::make_moe(m.arena, "actor", c.actor, rng);
@@ -73,17 +74,17 @@ template <Scalar S>
 struct Batch {
   Index steps = 0, envs = 0;
   MatX<S> proprio, proprio_frame, depth, command, privileged;  ///< observations (normalised)
-  MatX<S> actions, prev_actions;   ///< a_t and a_{t−1} [action × T·B]
-  MatX<S> starts;                  ///< [1 × T·B] 1 on the first step of an episode
-  MatX<S> wm_noise;                ///< [noise_size × T·B] posterior draws of collection
-  MatX<S> wm_reward;               ///< [1 × T·B] reward target of the world model
+  MatX<S> actions, prev_actions;         ///< a_t and a_{t−1} [action × T·B]
+  MatX<S> starts;                        ///< [1 × T·B] 1 on the first step of an episode
+  MatX<S> wm_noise;                      ///< [noise_size × T·B] posterior draws of collection
+  MatX<S> wm_reward;                     ///< [1 × T·B] reward target of the world model
   MatX<S> initial_deter, initial_stoch;  ///< RSSM state before step 0 [· × B]
 };
 
 /// What the tape forward returns.
 struct Forward {
-  autodiff::Var mean;   ///< [action × T·B]
-  autodiff::Var value;  ///< [1 × T·B]
+  autodiff::Var mean;              ///< [action × T·B]
+  autodiff::Var value;             ///< [1 × T·B]
   autodiff::Var world_model_loss;  ///< [1 × 1], WM-LOCO only
   rssm::LossTerms world_model;     ///< WM-LOCO only
 };
@@ -100,7 +101,8 @@ Forward forward(Model<S>& m, autodiff::Tape<S>& t, const Batch<S>& b) {
   if (c.has_world_model()) {
     const auto embed = ad::concat_rows(t, {e_p, e_d});
     std::vector<ad::Var> embeds;
-    for (Index k = 0; k < b.steps; ++k) embeds.push_back(ad::slice_cols(t, embed, k * b.envs, b.envs));
+    for (Index k = 0; k < b.steps; ++k)
+      embeds.push_back(ad::slice_cols(t, embed, k * b.envs, b.envs));
     const rssm::TapeState initial{t.view(b.initial_deter), t.view(b.initial_stoch)};
     const auto u = rssm::unroll(c.world_model, t, m.arena, m.world_model, initial,
                                 std::span<const ad::Var>(embeds), t.view(b.prev_actions),
@@ -173,7 +175,8 @@ ActorState<S> make_actor_state(const Model<S>& m, Index envs) {
 /// Restarts the listed envs' memory (their episodes were reset).
 template <Scalar S>
 void reset(const Model<S>& m, ActorState<S>& s, std::span<const Index> envs) {
-  if (m.cfg.has_world_model()) rssm::reset(m.cfg.world_model, m.arena, m.world_model, s.world_model, envs);
+  if (m.cfg.has_world_model())
+    rssm::reset(m.cfg.world_model, m.arena, m.world_model, s.world_model, envs);
   for (Index e : envs) s.prev_action.col(e).setZero();
 }
 

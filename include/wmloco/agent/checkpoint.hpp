@@ -151,7 +151,8 @@ void load_checkpoint(const std::string& dir, Model<S>& m, Trainer<S>& tr) {
   m.amp_arena = std::move(m2.amp_arena);
   m.proprio_normalizer = m2.proprio_normalizer;
   m.discriminator.normalizer = m2.discriminator.normalizer;
-  m.proprio_normalizer.count = j.at("proprio_normalizer_count").as_number("proprio_normalizer_count");
+  m.proprio_normalizer.count =
+      j.at("proprio_normalizer_count").as_number("proprio_normalizer_count");
   m.discriminator.normalizer.count = j.at("amp_normalizer_count").as_number("amp_normalizer_count");
   tr.adam_state = std::move(tr2.adam_state);
   tr.amp_adam_state = std::move(tr2.amp_adam_state);

@@ -22,10 +22,10 @@ inline const char* name_of(Method m) { return m == Method::wmloco ? "wmloco" : "
 
 /// Observation sizes the agent is built for (the env's spec, copied by the caller).
 struct Inputs {
-  Index proprio = 5 * 45;   ///< the 5-frame history, flattened
-  Index proprio_frame = 45; ///< one frame: the world model's proprio target
+  Index proprio = 5 * 45;    ///< the 5-frame history, flattened
+  Index proprio_frame = 45;  ///< one frame: the world model's proprio target
   Index command = 3;
-  Index privileged = 0;     ///< extra critic inputs (0 = symmetric actor-critic)
+  Index privileged = 0;  ///< extra critic inputs (0 = symmetric actor-critic)
   Index action = 12;
   Index amp_state = 30;
   nn::ConvEncoderConfig depth{};  ///< 1 × 18 × 32 by default
@@ -48,7 +48,7 @@ struct Config {
   // [512, 256, 128] costs as much as three of these, and four of those would dominate the update)
   nn::MoeConfig actor{.in = 0, .out = 0, .experts = 4, .expert_hidden = {256, 128}};
   nn::MoeConfig critic{.in = 0, .out = 1, .experts = 4, .expert_hidden = {256, 128}};
-  double init_action_std = 1.0;  ///< rsl_rl's init_noise_std
+  double init_action_std = 1.0;   ///< rsl_rl's init_noise_std
   bool normalize_proprio = true;  ///< running normaliser on the proprio history (rsl_rl's)
   // learning
   ppo::Config ppo{};

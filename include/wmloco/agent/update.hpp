@@ -15,8 +15,16 @@ namespace wmloco::agent {
 
 /// Observation groups of the rollout storage.
 enum Group : std::size_t {
-  g_proprio, g_proprio_frame, g_depth, g_command, g_privileged, g_prev_action, g_wm_noise,
-  g_wm_reward, g_amp_transition, g_count
+  g_proprio,
+  g_proprio_frame,
+  g_depth,
+  g_command,
+  g_privileged,
+  g_prev_action,
+  g_wm_noise,
+  g_wm_reward,
+  g_amp_transition,
+  g_count
 };
 
 /// T steps of N envs, and the world model's state before step 0 (truncated BPTT).
@@ -52,14 +60,14 @@ Rollout<S> make_rollout(const Model<S>& m, Index envs) {
 /// The optimisers' state and everything else a resumed run needs besides the model.
 template <Scalar S>
 struct Trainer {
-  nn::AdamConfig adam;               ///< lr is the current (adapted) learning rate
+  nn::AdamConfig adam;  ///< lr is the current (adapted) learning rate
   nn::AdamState<S> adam_state;
   nn::AdamConfig amp_adam;
   nn::AdamState<S> amp_adam_state;
-  ActorState<S> actor;               ///< the envs' recurrent state across iterations
-  MatX<S> start;                     ///< [1 × N] 1 where the next step starts an episode
-  MatX<S> last_reward;               ///< [1 × N] reward of the previous step (WM target)
-  core::Rng rng;                     ///< minibatch shuffles, action noise, WM noise, expert draws
+  ActorState<S> actor;  ///< the envs' recurrent state across iterations
+  MatX<S> start;        ///< [1 × N] 1 where the next step starts an episode
+  MatX<S> last_reward;  ///< [1 × N] reward of the previous step (WM target)
+  core::Rng rng;        ///< minibatch shuffles, action noise, WM noise, expert draws
   std::int64_t iteration = 0;
   autodiff::Tape<S> tape;
   ActWorkspace<S> act_ws;
@@ -150,9 +158,11 @@ void record(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, Index t, ConstMatArg<S> 
   st.rewards.row(t) = total;
   std::vector<Index> ended;
   for (Index e = 0; e < n; ++e) {
-    const bool done = terminated[static_cast<std::size_t>(e)] || truncated[static_cast<std::size_t>(e)];
+    const bool done =
+        terminated[static_cast<std::size_t>(e)] || truncated[static_cast<std::size_t>(e)];
     st.dones(t, e) = done;
-    st.time_outs(t, e) = truncated[static_cast<std::size_t>(e)] && !terminated[static_cast<std::size_t>(e)];
+    st.time_outs(t, e) =
+        truncated[static_cast<std::size_t>(e)] && !terminated[static_cast<std::size_t>(e)];
     tr.last_reward(0, e) = done ? S(0) : total(e);
     if (done) ended.push_back(e);
   }
@@ -197,7 +207,8 @@ void gather(const MatX<S>& from, Index steps, Index envs, const std::vector<Inde
   const Index b = static_cast<Index>(pick.size());
   to.resize(from.rows(), steps * b);
   for (Index t = 0; t < steps; ++t)
-    for (Index k = 0; k < b; ++k) to.col(t * b + k) = from.col(t * envs + pick[static_cast<std::size_t>(k)]);
+    for (Index k = 0; k < b; ++k)
+      to.col(t * b + k) = from.col(t * envs + pick[static_cast<std::size_t>(k)]);
 }
 
 /// [T × N] per-step scalars of the chosen envs as a time-major row [1 × T·B].
@@ -241,7 +252,9 @@ UpdateStats update(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, const amp::Motion
       const Index B = static_cast<Index>(pick.size());
       b.steps = T;
       b.envs = B;
-      auto g = [&](Group grp, MatX<S>& to) { detail::gather(st.observations[grp], T, N, pick, to); };
+      auto g = [&](Group grp, MatX<S>& to) {
+        detail::gather(st.observations[grp], T, N, pick, to);
+      };
       g(g_proprio, b.proprio);
       g(g_proprio_frame, b.proprio_frame);
       g(g_depth, b.depth);
@@ -280,14 +293,18 @@ UpdateStats update(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, const amp::Motion
       detail::require_finite(t.scalar(terms.surrogate), "PPO surrogate loss", it, epoch, Index(k));
       detail::require_finite(t.scalar(terms.value), "PPO value loss", it, epoch, Index(k));
       if (c.has_world_model()) {
-        detail::require_finite(t.scalar(f.world_model.proprio), "world-model proprio loss", it, epoch, Index(k));
-        detail::require_finite(t.scalar(f.world_model.depth), "world-model depth loss", it, epoch, Index(k));
-        detail::require_finite(t.scalar(f.world_model.reward), "world-model reward loss", it, epoch, Index(k));
+        detail::require_finite(t.scalar(f.world_model.proprio), "world-model proprio loss", it,
+                               epoch, Index(k));
+        detail::require_finite(t.scalar(f.world_model.depth), "world-model depth loss", it, epoch,
+                               Index(k));
+        detail::require_finite(t.scalar(f.world_model.reward), "world-model reward loss", it, epoch,
+                               Index(k));
         detail::require_finite(t.scalar(f.world_model.kl), "world-model KL", it, epoch, Index(k));
       }
       // KL of the new policy to the collection policy, for the adaptive learning rate
       const MatX<S> new_mean = t.value(f.mean);
-      const MatX<S> new_std = m.arena.value(m.action_dist.log_std).array().exp().matrix().replicate(1, new_mean.cols());
+      const MatX<S> new_std =
+          m.arena.value(m.action_dist.log_std).array().exp().matrix().replicate(1, new_mean.cols());
       const double kl = ppo::mean_gaussian_kl(old_mean, old_std, new_mean, new_std);
       tr.adam.lr = ppo::adapt_learning_rate(c.ppo, tr.adam.lr, kl);
       m.arena.zero_grad();
@@ -333,8 +350,8 @@ UpdateStats update(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, const amp::Motion
   }
   const double inv = 1.0 / double(count);
   for (double* v : {&s.surrogate, &s.value, &s.entropy, &s.kl, &s.grad_norm, &s.wm_total,
-                    &s.wm_proprio, &s.wm_depth, &s.wm_reward, &s.wm_kl, &s.amp_total,
-                    &s.amp_expert, &s.amp_policy, &s.amp_gradient_penalty})
+                    &s.wm_proprio, &s.wm_depth, &s.wm_reward, &s.wm_kl, &s.amp_total, &s.amp_expert,
+                    &s.amp_policy, &s.amp_gradient_penalty})
     *v *= inv;
   s.learning_rate = tr.adam.lr;
   s.action_std = m.arena.value(m.action_dist.log_std).array().exp().mean();

@@ -41,7 +41,7 @@ inline void validate(const DiscriminatorConfig& c) {
 template <Scalar S>
 struct Discriminator {
   DiscriminatorConfig cfg;
-  nn::Mlp net;                 ///< [2·state] → hidden (ReLU) → 1
+  nn::Mlp net;                   ///< [2·state] → hidden (ReLU) → 1
   nn::Normalizer<S> normalizer;  ///< running statistics of AMP states (policy and expert)
 };
 
@@ -92,7 +92,8 @@ DiscriminatorOutput forward(autodiff::Tape<S>& t, nn::ParamArena<S>& arena,
     // ∂D/∂h_last = w_outᵀ for every sample, then back through each mask and weight
     const Index batch = t.cols(x);
     auto g = ad::matmul_tn(t, weights.back(), t.constant(MatX<S>::Ones(1, batch)));
-    for (std::size_t i = hidden; i-- > 0;) g = ad::matmul_tn(t, weights[i], ad::mul(t, masks[i], g));
+    for (std::size_t i = hidden; i-- > 0;)
+      g = ad::matmul_tn(t, weights[i], ad::mul(t, masks[i], g));
     o.input_gradient = g;
   }
   return o;
@@ -118,8 +119,7 @@ DiscriminatorLoss discriminator_loss(autodiff::Tape<S>& t, nn::ParamArena<S>& ar
   if (d.cfg.gradient_penalty > 0) {
     // λ · mean over samples of ‖∇ₓD‖²
     const auto sq = ad::sum(t, ad::square(t, e.input_gradient));
-    l.gradient_penalty =
-        ad::scale(t, sq, S(d.cfg.gradient_penalty / double(t.cols(expert))));
+    l.gradient_penalty = ad::scale(t, sq, S(d.cfg.gradient_penalty / double(t.cols(expert))));
     l.total = ad::add(t, l.total, l.gradient_penalty);
   }
   return l;

@@ -70,8 +70,8 @@ inline MotionClip parse_motion_csv(std::istream& in, const std::string& source =
         } catch (const std::exception&) {
           WMLOCO_REQUIRE(false, where(7), ": fps is not a number: '", line.substr(6), "'");
         }
-        WMLOCO_REQUIRE(clip.fps > 0 && std::isfinite(clip.fps), where(7),
-                       ": fps must be > 0, got ", clip.fps);
+        WMLOCO_REQUIRE(clip.fps > 0 && std::isfinite(clip.fps), where(7), ": fps must be > 0, got ",
+                       clip.fps);
         have_fps = true;
       }
       continue;
@@ -84,8 +84,10 @@ inline MotionClip parse_motion_csv(std::istream& in, const std::string& source =
       header = cells;
       static const char* root[] = {"root_x",  "root_y",  "root_z", "root_qw",
                                    "root_qx", "root_qy", "root_qz"};
-      WMLOCO_REQUIRE(header.size() > 7, where(1), ": the header needs the 7 root columns and at "
-                     "least one joint, got ", header.size(), " columns");
+      WMLOCO_REQUIRE(header.size() > 7, where(1),
+                     ": the header needs the 7 root columns and at "
+                     "least one joint, got ",
+                     header.size(), " columns");
       for (std::size_t c = 0; c < 7; ++c)
         WMLOCO_REQUIRE(header[c] == root[c], where(c + 1), ": column ", c + 1, " must be '",
                        root[c], "', got '", header[c], "'");
@@ -211,13 +213,13 @@ inline std::vector<std::string> g1_leg_joint_names() {
 struct WalkingClipConfig {
   double fps = 50;
   double duration_s = 4.0;
-  double speed = 0.6;            ///< forward root speed (m/s)
-  double step_frequency = 1.8;   ///< gait cycles per second (one left + one right step each)
-  double base_height = 0.78;     ///< mean root height (m), unitree_rl_gym's target
-  double bob = 0.015;            ///< vertical root oscillation amplitude (m), twice per cycle
-  double hip_swing = 0.35;       ///< hip-pitch amplitude (rad)
-  double knee_lift = 0.6;        ///< peak extra knee flexion in swing (rad)
-  double hip_roll_sway = 0.04;   ///< hip-roll amplitude (rad)
+  double speed = 0.6;           ///< forward root speed (m/s)
+  double step_frequency = 1.8;  ///< gait cycles per second (one left + one right step each)
+  double base_height = 0.78;    ///< mean root height (m), unitree_rl_gym's target
+  double bob = 0.015;           ///< vertical root oscillation amplitude (m), twice per cycle
+  double hip_swing = 0.35;      ///< hip-pitch amplitude (rad)
+  double knee_lift = 0.6;       ///< peak extra knee flexion in swing (rad)
+  double hip_roll_sway = 0.04;  ///< hip-roll amplitude (rad)
 };
 
 /// A procedurally generated G1 walking clip: a sinusoidal hip swing around the default pose
@@ -240,8 +242,8 @@ inline MotionClip make_walking_clip(const WalkingClipConfig& c = {}) {
     clip.root_position.col(f) << c.speed * t, 0.0, c.base_height + c.bob * std::cos(2 * phase);
     clip.root_orientation.col(f) << 1, 0, 0, 0;
     for (int side = 0; side < 2; ++side) {
-      const double p = phase + side * pi;                 // legs in anti-phase
-      const double swing = std::max(0.0, std::sin(p));    // swing half of this leg's cycle
+      const double p = phase + side * pi;               // legs in anti-phase
+      const double swing = std::max(0.0, std::sin(p));  // swing half of this leg's cycle
       const double hip_pitch = -0.1 - c.hip_swing * std::cos(p);
       const double knee = 0.3 + c.knee_lift * swing * swing;
       const double ankle_pitch = -0.2 - 0.5 * (hip_pitch + 0.1) - 0.5 * (knee - 0.3);

@@ -11,10 +11,10 @@ namespace wmloco::nn {
 
 template <Scalar S>
 struct Normalizer {
-  VecX<S> mean;     ///< [dim]
-  VecX<S> var;      ///< [dim], population variance
-  double count = 0; ///< samples merged so far
-  S eps = S(1e-2);  ///< added to σ (rsl_rl's default)
+  VecX<S> mean;      ///< [dim]
+  VecX<S> var;       ///< [dim], population variance
+  double count = 0;  ///< samples merged so far
+  S eps = S(1e-2);   ///< added to σ (rsl_rl's default)
 
   explicit Normalizer(Index dim = 0, S eps_ = S(1e-2))
       : mean(VecX<S>::Zero(dim)), var(VecX<S>::Ones(dim)), eps(eps_) {}
@@ -32,8 +32,8 @@ struct Normalizer {
     const VecX<S> batch_var = (x.colwise() - batch_mean).array().square().rowwise().mean();
     const VecX<S> delta = batch_mean - mean;
     mean += rate * delta;
-    var.array() += rate * (batch_var.array() - var.array() +
-                           delta.array() * (batch_mean - mean).array());
+    var.array() +=
+        rate * (batch_var.array() - var.array() + delta.array() * (batch_mean - mean).array());
   }
 
   /// out = (x − μ) / (σ + eps), column by column. `out` may alias `x`.

@@ -8,22 +8,22 @@
 namespace wmloco::ppo {
 
 struct Config {
-  Index steps_per_env = 24;       ///< T: control steps collected per env per iteration
-  Index learning_epochs = 5;      ///< passes over the rollout per iteration
-  Index mini_batches = 4;         ///< minibatches per epoch (split over envs for recurrent nets)
-  double gamma = 0.99;            ///< discount
-  double lam = 0.95;              ///< GAE λ
-  double clip_param = 0.2;        ///< ε of the clipped surrogate and of the value clipping
+  Index steps_per_env = 24;   ///< T: control steps collected per env per iteration
+  Index learning_epochs = 5;  ///< passes over the rollout per iteration
+  Index mini_batches = 4;     ///< minibatches per epoch (split over envs for recurrent nets)
+  double gamma = 0.99;        ///< discount
+  double lam = 0.95;          ///< GAE λ
+  double clip_param = 0.2;    ///< ε of the clipped surrogate and of the value clipping
   bool use_clipped_value_loss = true;
   double value_loss_coef = 1.0;
   double entropy_coef = 0.01;
-  double learning_rate = 1e-3;    ///< initial learning rate (adapted when schedule_adaptive)
-  bool schedule_adaptive = true;  ///< rsl_rl's KL-adaptive learning rate
-  double desired_kl = 0.01;       ///< target KL of the adaptive schedule
-  double lr_min = 1e-5;           ///< floor of the adaptive schedule
-  double lr_max = 1e-2;           ///< cap of the adaptive schedule
-  double lr_factor = 1.5;         ///< multiplicative step of the adaptive schedule
-  double max_grad_norm = 1.0;     ///< global gradient-norm clip
+  double learning_rate = 1e-3;       ///< initial learning rate (adapted when schedule_adaptive)
+  bool schedule_adaptive = true;     ///< rsl_rl's KL-adaptive learning rate
+  double desired_kl = 0.01;          ///< target KL of the adaptive schedule
+  double lr_min = 1e-5;              ///< floor of the adaptive schedule
+  double lr_max = 1e-2;              ///< cap of the adaptive schedule
+  double lr_factor = 1.5;            ///< multiplicative step of the adaptive schedule
+  double max_grad_norm = 1.0;        ///< global gradient-norm clip
   bool normalize_advantages = true;  ///< over the whole rollout, eps 1e-8
 };
 

@@ -13,11 +13,9 @@ namespace wmloco::ppo {
 /// r_t ← r_t + γ·V(s_t)·timeout_t. (The value of the truncated state stands in for the value
 /// of the unobserved next state.) All arguments [T × N].
 template <Scalar S>
-void bootstrap_time_outs(S gamma, MatArg<S> rewards,
-                         ConstMatArg<S> values,
+void bootstrap_time_outs(S gamma, MatArg<S> rewards, ConstMatArg<S> values,
                          ConstMatArg<S> time_outs) {
-  WMLOCO_CHECK(values.rows() == rewards.rows() && values.cols() == rewards.cols(),
-               "values shape");
+  WMLOCO_CHECK(values.rows() == rewards.rows() && values.cols() == rewards.cols(), "values shape");
   WMLOCO_CHECK(time_outs.rows() == rewards.rows() && time_outs.cols() == rewards.cols(),
                "time_outs shape");
   rewards.array() += gamma * values.array() * time_outs.array();
@@ -31,11 +29,8 @@ void bootstrap_time_outs(S gamma, MatArg<S> rewards,
 /// \param returns    [T × N] out
 /// \param advantages [T × N] out; normalised to zero mean, unit std (eps 1e-8) when `normalize`
 template <Scalar S>
-void compute_gae(S gamma, S lam, bool normalize, ConstMatArg<S> rewards,
-                 ConstMatArg<S> dones,
-                 ConstMatArg<S> values,
-                 ConstMatArg<S> last_values,
-                 MatArg<S> returns,
+void compute_gae(S gamma, S lam, bool normalize, ConstMatArg<S> rewards, ConstMatArg<S> dones,
+                 ConstMatArg<S> values, ConstMatArg<S> last_values, MatArg<S> returns,
                  MatArg<S> advantages) {
   const Index T = rewards.rows(), N = rewards.cols();
   WMLOCO_CHECK_SIZE(dones.rows(), T, "dones rows");
@@ -58,11 +53,9 @@ void compute_gae(S gamma, S lam, bool normalize, ConstMatArg<S> rewards,
     // torch.std: the unbiased estimate
     const double count = static_cast<double>(advantages.size());
     const double mean = advantages.template cast<double>().mean();
-    const double var = count > 1 ? (advantages.template cast<double>().array() - mean)
-                                           .square()
-                                           .sum() /
-                                       (count - 1)
-                                 : 0.0;
+    const double var =
+        count > 1 ? (advantages.template cast<double>().array() - mean).square().sum() / (count - 1)
+                  : 0.0;
     advantages.array() =
         (advantages.array() - static_cast<S>(mean)) / static_cast<S>(std::sqrt(var) + 1e-8);
   }

@@ -21,8 +21,8 @@ struct LossTargets {
 struct LossTerms {
   autodiff::Var total;      ///< surrogate + c_v·value − c_e·entropy, [1 × 1]
   autodiff::Var surrogate;  ///< mean(max(−A·ρ, −A·clip(ρ, 1 − ε, 1 + ε))), [1 × 1]
-  autodiff::Var value;      ///< mean(max((V − R)², (V_clip − R)²)) or mean((V − R)²), [1 × 1]
-  autodiff::Var entropy;    ///< mean entropy of the current policy, [1 × 1]
+  autodiff::Var value;  ///< mean(max((V − R)², (V_clip − R)²)) or mean((V − R)²), [1 × 1]
+  autodiff::Var entropy;  ///< mean entropy of the current policy, [1 × 1]
 };
 
 /// Builds the PPO loss from the current policy's log-probabilities, values and entropies of the
@@ -44,8 +44,8 @@ LossTerms ppo_loss(const Config& cfg, autodiff::Tape<S>& t, autodiff::Var log_pr
   const auto value_error = ad::square(t, ad::sub(t, values, in.returns));
   ad::Var value_loss;
   if (cfg.use_clipped_value_loss) {
-    const auto clipped = ad::add(
-        t, in.old_values, ad::clamp(t, ad::sub(t, values, in.old_values), -eps, eps));
+    const auto clipped =
+        ad::add(t, in.old_values, ad::clamp(t, ad::sub(t, values, in.old_values), -eps, eps));
     const auto clipped_error = ad::square(t, ad::sub(t, clipped, in.returns));
     value_loss = ad::mean(t, ad::maximum(t, value_error, clipped_error));
   } else {

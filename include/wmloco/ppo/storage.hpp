@@ -27,8 +27,7 @@ struct Storage {
   MatX<S> returns, advantages;        ///< [T × N] filled by compute_gae
 
   Storage() = default;
-  Storage(Index steps_, Index envs_, const std::vector<Index>& observation_dims,
-          Index action_dim)
+  Storage(Index steps_, Index envs_, const std::vector<Index>& observation_dims, Index action_dim)
       : steps(steps_), envs(envs_) {
     WMLOCO_REQUIRE(steps_ > 0 && envs_ > 0, "Storage: steps and envs must be > 0, got ", steps_,
                    " x ", envs_);
@@ -43,9 +42,7 @@ struct Storage {
   static auto block(M& field, Index t, Index envs) {
     return field.middleCols(t * envs, envs);
   }
-  auto observation_block(std::size_t group, Index t) {
-    return block(observations[group], t, envs);
-  }
+  auto observation_block(std::size_t group, Index t) { return block(observations[group], t, envs); }
   auto action_block(Index t) { return block(actions, t, envs); }
 };
 

@@ -14,20 +14,20 @@ namespace wmloco::rssm {
 /// The recurrent state of N envs (one column each).
 template <Scalar S>
 struct State {
-  MatX<S> deter;   ///< h [deter × N]
-  MatX<S> stoch;   ///< z [stoch_size × N]
+  MatX<S> deter;  ///< h [deter × N]
+  MatX<S> stoch;  ///< z [stoch_size × N]
 };
 
 /// Scratch of `observe` for up to `capacity` envs.
 template <Scalar S>
 struct Workspace {
   Index capacity = 0;
-  MatX<S> input;      ///< [z; a] [stoch_size + action_input × capacity]
-  MatX<S> hidden;     ///< [hidden × capacity]
-  VecX<S> stats;      ///< LayerNorm statistics [2 · capacity]
-  MatX<S> deter;      ///< h' [deter × capacity]
+  MatX<S> input;            ///< [z; a] [stoch_size + action_input × capacity]
+  MatX<S> hidden;           ///< [hidden × capacity]
+  VecX<S> stats;            ///< LayerNorm statistics [2 · capacity]
+  MatX<S> deter;            ///< h' [deter × capacity]
   MatX<S> posterior_input;  ///< [h'; e]
-  MatX<S> posterior;  ///< [stats_size × capacity]
+  MatX<S> posterior;        ///< [stats_size × capacity]
   nn::GruWorkspace<S> gru;
   nn::MlpWorkspace<S> head;
   nn::MlpWorkspace<S> feature;
@@ -63,8 +63,7 @@ void reset(const Config&, const nn::ParamArena<S>& arena, const Weights& w, Stat
 
 /// The state of N fresh episodes.
 template <Scalar S>
-State<S> make_state(const Config& cfg, const nn::ParamArena<S>& arena, const Weights& w,
-                    Index n) {
+State<S> make_state(const Config& cfg, const nn::ParamArena<S>& arena, const Weights& w, Index n) {
   State<S> s{MatX<S>(cfg.deter, n), MatX<S>(cfg.stoch_size(), n)};
   std::vector<Index> all(static_cast<std::size_t>(n));
   for (Index i = 0; i < n; ++i) all[static_cast<std::size_t>(i)] = i;

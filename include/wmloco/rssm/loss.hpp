@@ -15,8 +15,8 @@ namespace wmloco::rssm {
 /// its columns [t·B, (t + 1)·B).
 struct Unroll {
   std::vector<TapeStep> steps;
-  autodiff::Var deter, stoch;       ///< [deter × T·B], [stoch × T·B]
-  autodiff::Var prior, posterior;   ///< [stats × T·B]
+  autodiff::Var deter, stoch;      ///< [deter × T·B], [stoch × T·B]
+  autodiff::Var prior, posterior;  ///< [stats × T·B]
 };
 
 /// Observes T steps from `initial` (the state carried in from before the sequence).
@@ -25,8 +25,8 @@ struct Unroll {
 /// \param starts  [1 × T·B] (constant) episode-start flags
 /// \param noise   [noise_size × T·B] the posterior draws of every step
 template <Scalar S>
-Unroll unroll(const Config& cfg, autodiff::Tape<S>& t, nn::ParamArena<S>& arena,
-              const Weights& w, const TapeState& initial, std::span<const autodiff::Var> embeds,
+Unroll unroll(const Config& cfg, autodiff::Tape<S>& t, nn::ParamArena<S>& arena, const Weights& w,
+              const TapeState& initial, std::span<const autodiff::Var> embeds,
               autodiff::Var actions, autodiff::Var starts, ConstMatArg<S> noise) {
   namespace ad = autodiff;
   const Index steps = static_cast<Index>(embeds.size());
@@ -41,9 +41,8 @@ Unroll unroll(const Config& cfg, autodiff::Tape<S>& t, nn::ParamArena<S>& arena,
   for (Index k = 0; k < steps; ++k) {
     const auto a = ad::slice_cols(t, actions, k * batch, batch);
     const auto s = ad::slice_cols(t, starts, k * batch, batch);
-    u.steps.push_back(observe_step(cfg, t, arena, w, state, a,
-                                   embeds[static_cast<std::size_t>(k)], s,
-                                   noise.middleCols(k * batch, batch)));
+    u.steps.push_back(observe_step(cfg, t, arena, w, state, a, embeds[static_cast<std::size_t>(k)],
+                                   s, noise.middleCols(k * batch, batch)));
     state = u.steps.back().state;
   }
   std::vector<ad::Var> h, z, prior, post;

@@ -30,16 +30,16 @@ namespace wmloco::rssm {
 
 /// Handles of every RSSM tensor in an arena (names under "<prefix>.").
 struct Weights {
-  nn::Linear input;            ///< [z; a] → hidden, no bias (LayerNorm follows)
+  nn::Linear input;  ///< [z; a] → hidden, no bias (LayerNorm follows)
   nn::LayerNorm input_norm;
   nn::Gru gru;
-  nn::Mlp prior;               ///< h → hidden → stats
-  nn::Mlp posterior;           ///< [h; e] → hidden → stats
-  nn::Param initial;           ///< [deter × 1], h₀ = tanh(initial)
-  nn::Mlp proprio_decoder;     ///< [h; z] → p̂
+  nn::Mlp prior;                  ///< h → hidden → stats
+  nn::Mlp posterior;              ///< [h; e] → hidden → stats
+  nn::Param initial;              ///< [deter × 1], h₀ = tanh(initial)
+  nn::Mlp proprio_decoder;        ///< [h; z] → p̂
   nn::ConvDecoder depth_decoder;  ///< [h; z] → d̂ (C·H·W)
-  nn::Mlp reward_decoder;      ///< [h; z] → r̂
-  nn::Mlp feature_head;        ///< h → f = g(h)
+  nn::Mlp reward_decoder;         ///< [h; z] → r̂
+  nn::Mlp feature_head;           ///< h → f = g(h)
 };
 
 /// Registers the RSSM's tensors and initialises them (PyTorch's defaults; h₀ = 0).
@@ -49,34 +49,33 @@ Weights make_weights(const Config& cfg, nn::ParamArena<S>& arena, const std::str
   validate(cfg);
   using nn::Activation;
   const auto head = [&](Index in, Index out) {
-    return nn::MlpConfig{in, {cfg.hidden}, out, Activation::silu, Activation::none, true,
-                         cfg.ln_eps};
+    return nn::MlpConfig{in,   {cfg.hidden}, out, Activation::silu, Activation::none,
+                         true, cfg.ln_eps};
   };
   const auto decoder = [&](Index out) {
-    return nn::MlpConfig{cfg.feat_size(), cfg.decoder_hidden, out, Activation::silu,
-                         Activation::none, true, cfg.ln_eps};
+    return nn::MlpConfig{cfg.feat_size(),  cfg.decoder_hidden, out,
+                         Activation::silu, Activation::none,   true,
+                         cfg.ln_eps};
   };
   Weights w;
-  w.input = nn::make_linear(arena, prefix + ".input",
-                            nn::LinearConfig{cfg.stoch_size() + cfg.action_input(), cfg.hidden,
-                                             false},
-                            rng);
+  w.input = nn::make_linear(
+      arena, prefix + ".input",
+      nn::LinearConfig{cfg.stoch_size() + cfg.action_input(), cfg.hidden, false}, rng);
   w.input_norm = nn::make_layer_norm(arena, prefix + ".input_norm",
                                      nn::LayerNormConfig{cfg.hidden, cfg.ln_eps, true});
-  w.gru = nn::make_gru(arena, prefix + ".gru", nn::GruConfig{cfg.hidden, cfg.deter, cfg.ln_eps},
-                       rng);
+  w.gru =
+      nn::make_gru(arena, prefix + ".gru", nn::GruConfig{cfg.hidden, cfg.deter, cfg.ln_eps}, rng);
   w.prior = nn::make_mlp(arena, prefix + ".prior", head(cfg.deter, cfg.stats_size()), rng);
-  w.posterior =
-      nn::make_mlp(arena, prefix + ".posterior", head(cfg.deter + cfg.embed, cfg.stats_size()), rng);
+  w.posterior = nn::make_mlp(arena, prefix + ".posterior",
+                             head(cfg.deter + cfg.embed, cfg.stats_size()), rng);
   w.initial = arena.add(prefix + ".initial", cfg.deter, 1);
   w.proprio_decoder = nn::make_mlp(arena, prefix + ".proprio_decoder", decoder(cfg.proprio), rng);
-  w.depth_decoder = nn::make_conv_decoder(
-      arena, prefix + ".depth_decoder", nn::ConvDecoderConfig{cfg.feat_size(), cfg.depth}, rng);
+  w.depth_decoder = nn::make_conv_decoder(arena, prefix + ".depth_decoder",
+                                          nn::ConvDecoderConfig{cfg.feat_size(), cfg.depth}, rng);
   w.reward_decoder = nn::make_mlp(arena, prefix + ".reward_decoder", decoder(1), rng);
-  w.feature_head = nn::make_mlp(
-      arena, prefix + ".feature_head",
-      nn::MlpConfig{cfg.deter, cfg.feature_hidden, cfg.feature, Activation::elu},
-      rng);
+  w.feature_head =
+      nn::make_mlp(arena, prefix + ".feature_head",
+                   nn::MlpConfig{cfg.deter, cfg.feature_hidden, cfg.feature, Activation::elu}, rng);
   return w;
 }
 
@@ -95,8 +94,8 @@ namespace detail {
 
 /// x ⊙ keep + init·start for a per-sample 0/1 start row; init is [rows × 1] or invalid (zero).
 template <Scalar S>
-autodiff::Var reset(autodiff::Tape<S>& t, autodiff::Var x, autodiff::Var keep,
-                    autodiff::Var start, autodiff::Var init) {
+autodiff::Var reset(autodiff::Tape<S>& t, autodiff::Var x, autodiff::Var keep, autodiff::Var start,
+                    autodiff::Var init) {
   const auto kept = autodiff::mul(t, x, keep);
   if (!init.valid()) return kept;
   return autodiff::add(t, kept, autodiff::matmul(t, init, start));

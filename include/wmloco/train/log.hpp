@@ -12,18 +12,20 @@ namespace wmloco::train {
 
 struct IterationLog {
   std::int64_t iteration = 0, total_iterations = 0;
-  std::int64_t env_steps = 0;           ///< steps of all envs since the start of the run
+  std::int64_t env_steps = 0;  ///< steps of all envs since the start of the run
   double collection_s = 0, learning_s = 0, elapsed_s = 0, eta_s = 0;
   agent::UpdateStats update;
   double mean_return = 0, mean_episode_length = 0;  ///< over the last ≤ 100 ended episodes
   double mean_terrain_level = 0;
-  std::int64_t episodes = 0;            ///< episodes ended in this iteration
+  std::int64_t episodes = 0;  ///< episodes ended in this iteration
   std::vector<std::string> term_names;
-  std::vector<double> term_means;       ///< mean per-episode sum of each reward term
+  std::vector<double> term_means;  ///< mean per-episode sum of each reward term
   std::vector<std::string> reason_names;
   std::vector<std::int64_t> reason_counts;  ///< how this iteration's episodes ended
 
-  double collection_fps(std::int64_t steps) const { return collection_s > 0 ? double(steps) / collection_s : 0; }
+  double collection_fps(std::int64_t steps) const {
+    return collection_s > 0 ? double(steps) / collection_s : 0;
+  }
 };
 
 inline std::string format_duration(double s) {
@@ -85,9 +87,10 @@ inline std::string console_block(const IterationLog& l, std::int64_t steps_per_i
       row(key.c_str(), "%.0f", double(l.reason_counts[i]));
     }
   out += std::string(80, '-') + "\n";
-  std::snprintf(line, sizeof line, "%38s %lld\n%38s %s\n%38s %s\n", "Total timesteps:",
-                static_cast<long long>(l.env_steps), "Time elapsed:",
-                format_duration(l.elapsed_s).c_str(), "ETA:", format_duration(l.eta_s).c_str());
+  std::snprintf(line, sizeof line, "%38s %lld\n%38s %s\n%38s %s\n",
+                "Total timesteps:", static_cast<long long>(l.env_steps),
+                "Time elapsed:", format_duration(l.elapsed_s).c_str(),
+                "ETA:", format_duration(l.eta_s).c_str());
   out += line;
   return out;
 }

@@ -17,7 +17,10 @@ namespace detail {
 
 /// 15-bit glyphs, row-major from the top, 3 bits a row (bit 2 = left column).
 inline std::uint16_t glyph(char c) {
-  static constexpr struct { char c; std::uint16_t bits; } table[] = {
+  static constexpr struct {
+    char c;
+    std::uint16_t bits;
+  } table[] = {
       {'0', 0b111101101101111}, {'1', 0b010110010010111}, {'2', 0b111001111100111},
       {'3', 0b111001111001111}, {'4', 0b101101111001001}, {'5', 0b111100111001111},
       {'6', 0b111100111101111}, {'7', 0b111001001001001}, {'8', 0b111101111101111},
@@ -101,8 +104,12 @@ inline core::Image line_chart(const std::string& title, const std::vector<double
   draw_text(img, left, bottom + 8, format_tick(x0), text);
   const std::string xe = format_tick(x1);
   draw_text(img, right - 8 * int(xe.size()), bottom + 8, xe, text);
-  auto px = [&](double v) { return left + int(std::lround((v - x0) / (x1 - x0) * (right - left))); };
-  auto py = [&](double v) { return bottom - int(std::lround((v - y0) / (y1 - y0) * (bottom - top))); };
+  auto px = [&](double v) {
+    return left + int(std::lround((v - x0) / (x1 - x0) * (right - left)));
+  };
+  auto py = [&](double v) {
+    return bottom - int(std::lround((v - y0) / (y1 - y0) * (bottom - top)));
+  };
   int lx = -1, ly = -1;
   double last = 0;
   for (std::size_t i = 0; i < x.size() && i < y.size(); ++i) {

@@ -15,8 +15,10 @@ class AgentPolicy {
  public:
   /// \param envs the batch the policy acts for (1 on a robot)
   AgentPolicy(const agent::Model<S>& model, Index envs)
-      : model_(model), state_(agent::make_actor_state(model, envs)),
-        ws_(agent::make_act_workspace(model, envs)), value_(0, 0) {}
+      : model_(model),
+        state_(agent::make_actor_state(model, envs)),
+        ws_(agent::make_act_workspace(model, envs)),
+        value_(0, 0) {}
 
   /// actions [action × N] = μ(obs): the deterministic policy.
   void act(const env::Observations<S>& obs, MatX<S>& actions) {

@@ -142,7 +142,8 @@ class Runner {
     log.term_names = info.term_names;
     log.term_means.resize(info.term_names.size());
     for (std::size_t i = 0; i < log.term_means.size(); ++i)
-      log.term_means[i] = log.episodes > 0 && i < term_sum.size() ? term_sum[i] / double(log.episodes) : 0;
+      log.term_means[i] =
+          log.episodes > 0 && i < term_sum.size() ? term_sum[i] / double(log.episodes) : 0;
     return log;
   }
 
@@ -192,7 +193,8 @@ class Runner {
     term_sum.resize(info.term_names.size(), 0.0);
     episode_return_ += reward;
     episode_length_.array() += S(1);
-    if (info.terrain_level.size() == N) level_sum_ += info.terrain_level.template cast<double>().sum();
+    if (info.terrain_level.size() == N)
+      level_sum_ += info.terrain_level.template cast<double>().sum();
     for (Index e = 0; e < N; ++e) {
       const auto k = static_cast<std::size_t>(e);
       if (!(info.terminated[k] || info.truncated[k])) continue;
