@@ -72,6 +72,10 @@ struct Trainer {
   autodiff::Tape<S> tape;
   ActWorkspace<S> act_ws;
   nn::MlpWorkspace<S> amp_ws;
+  // per-step scratch of act/record, sized once for the N envs
+  MatX<S> value;                       ///< [1 × N]
+  RowVecX<S> log_prob, reward, style;  ///< [N]
+  std::vector<Index> ended;            ///< envs whose episode ended this step
 };
 
 template <Scalar S>
@@ -88,6 +92,11 @@ Trainer<S> make_trainer(const Model<S>& m, Index envs) {
   tr.rng = core::Rng(m.cfg.seed, 0x7EA1);
   tr.act_ws = make_act_workspace(m, envs);
   if (m.cfg.use_amp) tr.amp_ws = nn::make_workspace<S>(m.discriminator.net, envs);
+  tr.value.resize(1, envs);
+  tr.log_prob.resize(envs);
+  tr.reward.resize(envs);
+  tr.style.resize(envs);
+  tr.ended.reserve(static_cast<std::size_t>(envs));
   return tr;
 }
 
@@ -119,16 +128,14 @@ void act(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, Index t, const ObservationV
   st.episode_starts.row(t) = tr.start;
   if (c.has_world_model()) rssm::draw_noise(c.world_model, block(g_wm_noise), tr.rng);
   auto mean = st.block(st.action_mean, t, n);
-  MatX<S> value(1, n);
-  policy_step(m, tr.actor, obs, block(g_wm_noise), false, mean, value, tr.act_ws);
-  st.values.row(t) = value;
+  policy_step(m, tr.actor, obs, block(g_wm_noise), false, mean, tr.value, tr.act_ws);
+  st.values.row(t) = tr.value;
   auto a = st.action_block(t);
   nn::sample(m.arena, m.action_dist, mean, a, tr.rng);
   const auto log_std = m.arena.value(m.action_dist.log_std);
   st.block(st.action_std, t, n) = log_std.array().exp().matrix().replicate(1, n);
-  RowVecX<S> lp(n);
-  nn::log_prob(m.arena, m.action_dist, mean, a, lp);
-  st.log_probs.row(t) = lp;
+  nn::log_prob(m.arena, m.action_dist, mean, a, tr.log_prob);
+  st.log_probs.row(t) = tr.log_prob;
   actions = a;
   tr.actor.prev_action = a;
   tr.start.setZero();
@@ -146,17 +153,18 @@ void record(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, Index t, ConstMatArg<S> 
   auto& st = r.storage;
   const Index n = st.envs;
   st.observation_block(g_proprio_frame, t) = proprio_frame;
-  RowVecX<S> total = reward;
+  auto& total = tr.reward;
+  total = reward;
   if (m.cfg.use_amp) {
     st.observation_block(g_amp_transition, t) = amp_transition;
-    RowVecX<S> style(n);
-    amp::style_reward(m.amp_arena, m.discriminator, amp_transition, style, tr.amp_ws);
-    total += style;
+    amp::style_reward(m.amp_arena, m.discriminator, amp_transition, tr.style, tr.amp_ws);
+    total += tr.style;
   }
   WMLOCO_REQUIRE(total.allFinite(), "non-finite reward at rollout step ", t,
                  " (check the env's reward terms and the AMP state)");
   st.rewards.row(t) = total;
-  std::vector<Index> ended;
+  auto& ended = tr.ended;
+  ended.clear();
   for (Index e = 0; e < n; ++e) {
     const bool done =
         terminated[static_cast<std::size_t>(e)] || truncated[static_cast<std::size_t>(e)];
