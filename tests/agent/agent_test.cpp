@@ -114,7 +114,8 @@ TEST_CASE("replaying a rollout on the tape reproduces the policy that collected 
     core::Rng rng(3);
     collect(m, tr, r, n, rng);
     ad::Tape<float> t;
-    const auto f = agent::forward(m, t, whole_rollout(r));
+    const auto batch = whole_rollout(r);  // the tape views it: it must outlive the graph
+    const auto f = agent::forward(m, t, batch);
     const MatX<float> mean = t.value(f.mean);
     MatX<float> values(1, mean.cols());
     for (Index k = 0; k < r.storage.steps; ++k)
@@ -161,7 +162,8 @@ TEST_CASE("world-model gradients reach the shared encoders; the detach switch st
     core::Rng rng(5);
     collect(m, tr, r, n, rng);
     ad::Tape<float> t;
-    const auto f = agent::forward(m, t, whole_rollout(r));
+    const auto batch = whole_rollout(r);  // the tape views it: it must outlive the graph
+    const auto f = agent::forward(m, t, batch);
     auto grad_norm = [&](const std::string& prefix) {
       double s = 0;
       for (const auto& e : m.arena.entries())

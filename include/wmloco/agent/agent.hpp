@@ -89,6 +89,8 @@ struct Forward {
   rssm::LossTerms world_model;     ///< WM-LOCO only
 };
 
+/// The tape forward over a minibatch. The tape views `b` (no copy): `b` must outlive every use
+/// of the graph, backward included.
 template <Scalar S>
 Forward forward(Model<S>& m, autodiff::Tape<S>& t, const Batch<S>& b) {
   namespace ad = autodiff;
