@@ -66,8 +66,8 @@ struct Ours {
   sim::BoxTerrain terrain;
   VecX<double> applied = VecX<double>::Zero(12);
   bool squat = false;
-  explicit Ours(bool stairs, bool squat_) : g(load()), d(g.model), squat(squat_) {
-    terrain.boxes = scene(stairs);
+  explicit Ours(bool stairs, bool squat_)
+      : g(load()), d(g.model), terrain(scene(stairs)), squat(squat_) {
     d.q = sim::standing_configuration(g, g.default_pose, stairs ? 0.1 : 0.0);
     for (int i = 0; i < 200; ++i) step();  // settle into steady contact
   }
@@ -79,7 +79,7 @@ struct Ours {
   }
   void step() {
     sim::apply_pd(g.model, d, g.kp, g.kd, squat_targets(g, d.time, squat), applied);
-    sim::step(g.model, d, terrain, terrain.friction);
+    sim::step(g.model, d, terrain, terrain.friction());
   }
 };
 

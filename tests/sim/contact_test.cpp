@@ -1,5 +1,8 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+
+#include <wmloco/core/rng.hpp>
 #include <wmloco/sim/contact.hpp>
 #include <wmloco/sim/g1.hpp>
 #include <wmloco/sim/pd.hpp>
@@ -16,10 +19,7 @@ namespace {
 const core::Aabb<double> unit_box{Vec3d(-1, -1, -1), Vec3d(1, 1, 0)};
 
 sim::BoxTerrain ground(double mu) {
-  sim::BoxTerrain t;
-  t.boxes.push_back({Vec3d(-10, -10, -1), Vec3d(10, 10, 0)});
-  t.friction = mu;
-  return t;
+  return sim::BoxTerrain({{Vec3d(-10, -10, -1), Vec3d(10, 10, 0)}}, mu);
 }
 
 // a free 1 kg cube of side 2·half resting its 8 corners on the terrain
@@ -72,6 +72,36 @@ TEST_CASE("sphere-box distance, normal and point match the analytic cases", "[si
   CHECK((n + Vec3d::UnitX()).norm() < 1e-15);
 }
 
+TEST_CASE("the broad phase lists every box near a rectangle, ascending, once", "[sim][contact]") {
+  // a stepping-stone-like field: many small boxes, a few long ones spanning many grid cells
+  core::Rng rng(7);
+  std::vector<core::Aabb<double>> boxes;
+  for (int i = 0; i < 300; ++i) {
+    const Vec3d lo(rng.uniform(-4.0, 4.0), rng.uniform(-4.0, 4.0), rng.uniform(-1.0, 0.0));
+    const Vec3d size(rng.uniform(0.05, i % 25 == 0 ? 6.0 : 0.4), rng.uniform(0.05, 0.4),
+                     rng.uniform(0.05, 0.5));
+    boxes.push_back({lo, lo + size});
+  }
+  const sim::BoxTerrain t(boxes);
+  std::vector<int> got;
+  for (int q = 0; q < 500; ++q) {
+    const double x = rng.uniform(-5.0, 5.0), y = rng.uniform(-5.0, 5.0);
+    const double r = rng.uniform(0.0, 0.4);
+    t.candidates(x - r, x + r, y - r, y + r, got);
+    REQUIRE(std::is_sorted(got.begin(), got.end()));
+    REQUIRE(std::adjacent_find(got.begin(), got.end()) == got.end());
+    for (int i = 0; i < int(boxes.size()); ++i) {
+      const auto& b = boxes[std::size_t(i)];
+      const bool overlaps =
+          b.lo.x() <= x + r && b.hi.x() >= x - r && b.lo.y() <= y + r && b.hi.y() >= y - r;
+      if (overlaps) {
+        INFO("query " << q << " box " << i);
+        CHECK(std::binary_search(got.begin(), got.end(), i));
+      }
+    }
+  }
+}
+
 TEST_CASE("capsule-box contacts: lying flat gives both ends, tilted gives the low end",
           "[sim][contact]") {
   sim::Model m;
@@ -116,11 +146,11 @@ TEST_CASE("a box dropped on flat ground settles with penetration <= 2 mm and no 
   const sim::Model m = free_box(0.1);
   sim::Data d(m);
   const auto t = ground(0.8);
-  for (int i = 0; i < 200; ++i) REQUIRE(sim::step(m, d, t, t.friction) == sim::StepStatus::ok);
+  for (int i = 0; i < 200; ++i) REQUIRE(sim::step(m, d, t, t.friction()) == sim::StepStatus::ok);
   const Vec3d settled = d.q.head<3>();
   double worst_pen = 0;
   for (int i = 0; i < 400; ++i) {
-    REQUIRE(sim::step(m, d, t, t.friction) == sim::StepStatus::ok);
+    REQUIRE(sim::step(m, d, t, t.friction()) == sim::StepStatus::ok);
     worst_pen = std::max(worst_pen, 0.1 - d.q[2]);
   }
   INFO("penetration " << worst_pen);
@@ -164,14 +194,12 @@ TEST_CASE("a sphere dropped on a box edge is pushed off along the edge normal",
   const double r = 0.05;
   const sim::Model m = free_sphere(r, Vec3d(1.02, 0, 0.2));
   sim::Data d(m);
-  sim::BoxTerrain t;
-  t.boxes.push_back(unit_box);
-  t.friction = 0;  // frictionless: the push is pure normal
+  const sim::BoxTerrain t({unit_box}, 0);  // frictionless: the push is pure normal
   double worst_pen = 0;
   bool touched = false;
   for (int i = 0; i < 200; ++i) {
     const Vec3d before = d.q.head<3>();
-    REQUIRE(sim::step(m, d, t, t.friction) == sim::StepStatus::ok);
+    REQUIRE(sim::step(m, d, t, t.friction()) == sim::StepStatus::ok);
     Vec3d n, p;
     worst_pen = std::max(worst_pen, -sim::sphere_box(d.q.head<3>(), r, unit_box, n, p));
     if (d.contact_count > 0 && d.contact_force[0].norm() > 0) {

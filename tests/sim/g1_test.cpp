@@ -29,7 +29,7 @@ Standing stand(const sim::G1& g, const sim::BoxTerrain& t, double ground_z, doub
   const int n = int(seconds / m.dt);
   for (int i = 0; i < n; ++i) {
     sim::apply_pd(m, d, g.kp, g.kd, g.default_pose, applied);
-    REQUIRE(sim::step(m, d, t, t.friction) == sim::StepStatus::ok);
+    REQUIRE(sim::step(m, d, t, t.friction()) == sim::StepStatus::ok);
     const Quatd rot(d.q[3], d.q[4], d.q[5], d.q[6]);
     s.min_height = std::min(s.min_height, d.q[2] - ground_z);
     s.min_up = std::min(s.min_up, -core::projected_gravity(rot).z());
@@ -47,8 +47,7 @@ TEST_CASE("with the raw training gains and no policy the G1 tips within 2 s", "[
   sim::G1Config cfg;
   cfg.mjcf_path = sim::test::g1_path();
   const sim::G1 g = sim::load_g1(cfg);
-  sim::BoxTerrain t;
-  t.boxes.push_back({Vec3d(-5, -5, -1), Vec3d(5, 5, 0)});
+  const sim::BoxTerrain t({{Vec3d(-5, -5, -1), Vec3d(5, 5, 0)}});
   const Standing s = stand(g, t, 0, 2.0, Vec2<double>::Zero());
   CHECK(s.min_up < 0.5);
 }
@@ -62,8 +61,7 @@ TEST_CASE("the G1 holds its default pose for 5 s on flat ground (gains x8)", "[s
   cfg.mjcf_path = sim::test::g1_path();
   cfg.gain_scale = stand_gain_scale;
   const sim::G1 g = sim::load_g1(cfg);
-  sim::BoxTerrain t;
-  t.boxes.push_back({Vec3d(-5, -5, -1), Vec3d(5, 5, 0)});
+  const sim::BoxTerrain t({{Vec3d(-5, -5, -1), Vec3d(5, 5, 0)}});
   const Standing s = stand(g, t, 0, 5.0, Vec2<double>::Zero());
   INFO("min height " << s.min_height << " min up " << s.min_up << " pen " << s.worst_pen);
   CHECK(s.min_height > 0.75);  // base height target 0.78 m
@@ -79,9 +77,10 @@ TEST_CASE("the G1 stands for 5 s on a stair tread (gains x8, body collisions on)
   cfg.gain_scale = stand_gain_scale;
   const sim::G1 g = sim::load_g1(cfg);
   // a 0.15 m riser every 0.3 m in x; the robot stands on the tread of the second step
-  sim::BoxTerrain t;
+  std::vector<core::Aabb<double>> steps;
   for (int k = 0; k < 4; ++k)
-    t.boxes.push_back({Vec3d(0.3 * k, -1, -1), Vec3d(0.3 * k + 0.3, 1, 0.15 * k)});
+    steps.push_back({Vec3d(0.3 * k, -1, -1), Vec3d(0.3 * k + 0.3, 1, 0.15 * k)});
+  const sim::BoxTerrain t(steps);
   const Standing s = stand(g, t, 0.15, 5.0, Vec2<double>(0.3 + 0.12, 0));
   INFO("min height " << s.min_height << " min up " << s.min_up << " pen " << s.worst_pen);
   CHECK(s.min_height > 0.75);
@@ -114,8 +113,7 @@ TEST_CASE("a falling G1 with body collisions lands on its approximate body set",
   cfg.body_collisions = true;  // raw gains: it tips (see above) and falls
   const sim::G1 g = sim::load_g1(cfg);
   const sim::Model& m = g.model;
-  sim::BoxTerrain t;
-  t.boxes.push_back({Vec3d(-5, -5, -1), Vec3d(5, 5, 0)});
+  const sim::BoxTerrain t({{Vec3d(-5, -5, -1), Vec3d(5, 5, 0)}});
   sim::Data d(m);
   d.q = sim::standing_configuration(g, g.default_pose);
   VecX<double> applied(12);

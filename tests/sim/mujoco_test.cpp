@@ -127,8 +127,7 @@ TEST_CASE("standing on flat ground: height and foot forces agree with MuJoCo", "
   d.q = sim::standing_configuration(g, g.default_pose);
   for (int i = 0; i < m->nq; ++i) md->qpos[i] = d.q[i];
   for (int i = 0; i < 12; ++i) md->ctrl[i] = g.default_pose[i];
-  sim::BoxTerrain flat;
-  flat.boxes.push_back({Vec3d(-5, -5, -1), Vec3d(5, 5, 0)});
+  const sim::BoxTerrain flat({{Vec3d(-5, -5, -1), Vec3d(5, 5, 0)}});
   VecX<double> applied(12);
   for (int k = 0; k < 400; ++k) {
     sim::apply_pd(g.model, d, g.kp, g.kd, g.default_pose, applied);

@@ -7,17 +7,47 @@
 #include <cmath>
 #include <vector>
 
+#include <wmloco/core/check.hpp>
 #include <wmloco/core/geometry.hpp>
 #include <wmloco/sim/dynamics.hpp>
 #include <wmloco/sim/model.hpp>
+#include <wmloco/terrain/index.hpp>
 
 namespace wmloco::sim {
 
 /// The terrain the stepper collides with: exact axis-aligned boxes and one friction
-/// coefficient (Coulomb, cone).
-struct BoxTerrain {
-  std::vector<core::Aabb<double>> boxes;  ///< solid boxes, world [m]
-  double friction = 1.0;                  ///< Coulomb coefficient μ (≥ 0)
+/// coefficient (Coulomb, cone). The boxes are binned in a uniform xy grid so that a geom meets
+/// only the boxes near it: a training world holds hundreds of boxes, a foot touches one or two.
+class BoxTerrain {
+ public:
+  /// Grid cell edge [m]: about a stair tread, several stones.
+  static constexpr double cell_size = 0.5;
+
+  BoxTerrain() = default;
+  /// \param boxes solid boxes, world [m] \param friction Coulomb coefficient μ ≥ 0
+  explicit BoxTerrain(std::vector<core::Aabb<double>> boxes, double friction = 1.0)
+      : boxes_(std::move(boxes)), friction_(friction) {
+    WMLOCO_REQUIRE(friction >= 0 && std::isfinite(friction),
+                   "BoxTerrain: friction must be finite and >= 0, got ", friction);
+    index_.build(boxes_, cell_size);
+  }
+
+  const std::vector<core::Aabb<double>>& boxes() const { return boxes_; }
+  double friction() const { return friction_; }
+
+  /// Writes to `out` the indices (ascending, each once) of the boxes that may overlap the xy
+  /// rectangle [x0, x1] × [y0, y1]. `out` is the caller's scratch.
+  void candidates(double x0, double x1, double y0, double y1, std::vector<int>& out) const {
+    out.clear();
+    index_.visit_rect_ids(x0, x1, y0, y1, [&out](int id, const auto&) { out.push_back(id); });
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+  }
+
+ private:
+  std::vector<core::Aabb<double>> boxes_;
+  double friction_ = 1.0;
+  terrain::BoxIndex<double> index_;
 };
 
 /// Signed distance from a sphere (centre c, radius r) to a box, with the unit normal pointing
@@ -118,11 +148,14 @@ inline void collide(const Model& model, Data& data, const BoxTerrain& terrain) {
     const double bound = g.type == GeomType::sphere    ? g.radius
                          : g.type == GeomType::capsule ? g.radius + g.half_length
                                                        : g.half_size.norm();
-    for (int bi = 0; bi < static_cast<int>(terrain.boxes.size()); ++bi) {
-      const auto& box = terrain.boxes[static_cast<std::size_t>(bi)];
+    const double reach = bound + margin;
+    terrain.candidates(c.x() - reach, c.x() + reach, c.y() - reach, c.y() + reach,
+                       data.box_candidates);
+    for (const int bi : data.box_candidates) {
+      const auto& box = terrain.boxes()[static_cast<std::size_t>(bi)];
       // broad phase: bounding sphere against the box
       const Vec3d q = c.cwiseMax(box.lo).cwiseMin(box.hi);
-      if ((c - q).squaredNorm() > (bound + margin) * (bound + margin)) continue;
+      if ((c - q).squaredNorm() > reach * reach) continue;
       if (g.type == GeomType::sphere) {
         detail::sphere_contact(data, capacity, margin, gi, bi, box, c, g.radius);
       } else if (g.type == GeomType::capsule) {

@@ -194,6 +194,7 @@ struct Data {
     aba_uu = VecX<double>::Zero(nv);
     const int max_rows = 3 * model.contact.max_contacts + 2 * nv;
     contacts.resize(static_cast<std::size_t>(model.contact.max_contacts));
+    box_candidates.reserve(256);
     jac = MatX<double>::Zero(max_rows, nv);
     minv_jt = MatX<double>::Zero(nv, max_rows);
     delassus = MatX<double>::Zero(max_rows, max_rows);
@@ -241,6 +242,7 @@ struct Data {
   // contacts and constraints
   std::vector<Contact> contacts;           ///< capacity max_contacts
   int contact_count = 0;                   ///< live contacts after the last step
+  std::vector<int> box_candidates;         ///< broad-phase scratch (terrain box indices)
   bool contact_overflow = false;           ///< more contacts than capacity in the last step
   std::vector<Vec3d> contact_force;        ///< terrain force on each body, world [N]
   MatX<double> jac;                        ///< constraint Jacobian rows

@@ -91,8 +91,7 @@ class ReferenceSim {
     WMLOCO_REQUIRE(friction >= 0 && std::isfinite(friction),
                    "ReferenceSim::load_terrain: friction must be finite and >= 0, got ",
                    friction);
-    terrain_.boxes.assign(boxes.begin(), boxes.end());
-    terrain_.friction = friction;
+    terrain_ = BoxTerrain(std::vector<core::Aabb<double>>(boxes.begin(), boxes.end()), friction);
   }
 
   /// Resets the listed envs (see `env::RobotSim`).
@@ -221,7 +220,7 @@ class ReferenceSim {
     if (blown_[ue]) return;
     const Model& m = models_[ue];
     Data& d = datas_[ue];
-    const double mu = friction_set_[ue] ? friction_[ue] : terrain_.friction;
+    const double mu = friction_set_[ue] ? friction_[ue] : terrain_.friction();
     auto contact = contact_.col(e);
     contact.setZero();
     for (int s = 0; s < cfg_.decimation; ++s) {

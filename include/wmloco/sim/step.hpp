@@ -193,7 +193,7 @@ inline void store_warm_start(Data& data) {
 }  // namespace detail
 
 /// Advances `data` by one step of `model.dt` against `terrain`.
-/// \param friction Coulomb coefficient of every contact of this step (e.g. terrain.friction,
+/// \param friction Coulomb coefficient of every contact of this step (e.g. terrain.friction(),
 ///        or a randomised one)
 /// \pre data.tau (nv) holds the applied generalised forces; data.implicit_damping (nv) the
 ///      extra implicit damping (e.g. PD kd of unsaturated actuators), data.external_force

@@ -130,6 +130,7 @@ class BoxIndex {
       nx_ = ny_ = 0;
       start_.assign(1, 0);
       packed_.clear();
+      ids_.clear();
       return;
     }
     origin_ = bounds_.lo.template head<2>();
@@ -144,11 +145,13 @@ class BoxIndex {
     for (std::size_t c = 0; c < ncell; ++c) count[c + 1] += count[c];
     start_ = count;
     packed_.resize(static_cast<std::size_t>(start_.back()));
+    ids_.resize(packed_.size());
     std::vector<int> fill(start_.begin(), start_.end() - 1);
     for_cells(boxes, [&](std::size_t i, std::size_t c) {
       const auto& b = boxes[i];
       const auto k = static_cast<std::size_t>(fill[c]++);
       packed_[k] = {{b.lo.x(), b.lo.y(), b.lo.z()}, {b.hi.x(), b.hi.y(), b.hi.z()}};
+      ids_[k] = static_cast<int>(i);
     });
     // the 8-wide groups: cell c owns groups [gstart_[c], gstart_[c + 1])
     gstart_.assign(ncell + 1, 0);
@@ -323,6 +326,13 @@ class BoxIndex {
   /// spanning several cells is visited once per cell.
   template <class Fn>
   void visit_rect(S x0, S x1, S y0, S y1, Fn&& fn) const {
+    visit_rect_ids(x0, x1, y0, y1, [&](int, const Packed& b) { fn(b); });
+  }
+
+  /// As `visit_rect`, with fn(id, packed box): id is the box's position in the list given to
+  /// `build`.
+  template <class Fn>
+  void visit_rect_ids(S x0, S x1, S y0, S y1, Fn&& fn) const {
     if (num_boxes_ == 0) return;
     const int ix0 = std::max(0, cell_index(x0, origin_.x()));
     const int ix1 = std::min(nx_ - 1, cell_index(x1, origin_.x()));
@@ -332,7 +342,8 @@ class BoxIndex {
       for (int ix = ix0; ix <= ix1; ++ix) {
         const std::size_t c = static_cast<std::size_t>(iy) * static_cast<std::size_t>(nx_) +
                               static_cast<std::size_t>(ix);
-        for (int k = start_[c]; k < start_[c + 1]; ++k) fn(packed_[static_cast<std::size_t>(k)]);
+        for (int k = start_[c]; k < start_[c + 1]; ++k)
+          fn(ids_[static_cast<std::size_t>(k)], packed_[static_cast<std::size_t>(k)]);
       }
     }
   }
@@ -383,6 +394,7 @@ class BoxIndex {
   S bnd_[6] = {};  // bounds_ as lo x, y, z, hi x, y, z: indexed like Group::v
   std::vector<int> start_{0};
   std::vector<Packed> packed_;
+  std::vector<int> ids_;  // the build-list position of packed_[k]
   std::vector<int> gstart_{0};
   std::vector<Group> groups_;
   std::vector<S> zlo_;
