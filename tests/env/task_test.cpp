@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -367,6 +368,54 @@ TEST_CASE("determinism: the same seed gives the same run on 1 and 2 threads", "[
   };
   const MatX<double> one = run(1), two = run(2);
   CHECK(one == two);
+}
+
+TEST_CASE("checkpoint: a restored task continues bit-exactly", "[env][checkpoint]") {
+  const auto dir = std::filesystem::temp_directory_path() / "wmloco_task_state";
+  std::filesystem::create_directories(dir);
+  auto column = GENERATE(terrain::TerrainClass::stairs, terrain::TerrainClass::stones);
+  env::Config c = small_config(4);
+  c.terrain.world.columns = {terrain::TerrainClass::flat, column};
+  if (column == terrain::TerrainClass::stones) c.schedule = "stones";
+  c.termination.episode_length = 0.3;  // several resets, curriculum moves and commands
+  c.randomization.push_interval = 0.1;
+  c.action.noise_std = 0.05;
+  c.obs.noise_level = 1;
+  core::Rng rng(11);
+  auto draw = [&rng] {
+    MatX<double> a(12, 4);
+    for (Index i = 0; i < a.size(); ++i) a.data()[i] = 0.5 * rng.normal<double>();
+    return a;
+  };
+  Rig straight(c);
+  for (int k = 0; k < 20; ++k) straight.step(draw());
+  straight.task.save_state(dir.string(), straight.obs);
+  std::vector<MatX<double>> actions;
+  for (int k = 0; k < 25; ++k) actions.push_back(draw());
+  // a fresh task (another process, after a resume) restored from the file
+  Rig resumed(c);
+  resumed.hold(3);  // its own different state, overwritten by the load
+  resumed.task.load_state(dir.string(), resumed.obs);
+  CHECK(resumed.obs.proprio == straight.obs.proprio);
+  CHECK(resumed.obs.depth == straight.obs.depth);
+  for (const auto& a : actions) {
+    straight.step(a);
+    resumed.step(a);
+    REQUIRE(resumed.info.reward == straight.info.reward);
+    REQUIRE(resumed.info.terminated == straight.info.terminated);
+    for (Index e = 0; e < 4; ++e)  // the sums are written for the envs that ended
+      if (straight.info.reason[std::size_t(e)] != env::Termination::none)
+        REQUIRE(resumed.info.episode_term_sums.col(e) == straight.info.episode_term_sums.col(e));
+    REQUIRE(resumed.info.terrain_level == straight.info.terrain_level);
+    REQUIRE(resumed.obs.proprio == straight.obs.proprio);
+    REQUIRE(resumed.obs.depth == straight.obs.depth);
+    REQUIRE(resumed.obs.command == straight.obs.command);
+  }
+  CHECK(straight.task.pushes() > 0);
+  // a state of another configuration is refused, naming the field
+  Rig other(small_config(3));
+  CHECK_THROWS_WITH(other.task.load_state(dir.string(), other.obs),
+                    Catch::Contains("task/rngs") && Catch::Contains("another configuration"));
 }
 
 TEST_CASE("logs: per-term episode sums add up to the episode's reward", "[env]") {

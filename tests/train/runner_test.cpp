@@ -4,6 +4,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <wmloco/core/state_file.hpp>
 #include <wmloco/train.hpp>
 
 using namespace wmloco;
@@ -60,27 +61,24 @@ class PlaneEnv {
     }
     observe(obs);
   }
-  void save_state(const std::string& dir) const {
-    std::ofstream f(dir + "/plane_env.txt");
-    f.precision(9);
-    for (Index i = 0; i < x_.size(); ++i) f << x_.data()[i] << " " << v_.data()[i] << "\n";
-    for (int a : age_) f << a << "\n";
-    for (Index e = 0; e < n_; ++e) f << sums_(e) << "\n";
-    const auto s = rng_.state();
-    f << s.key << " " << s.counter << " " << s.used;
-    for (auto b : s.block) f << " " << b;
-    f << "\n";
+  void save_state(const std::string& dir, const env::Observations<float>&) {
+    core::StateWriter w;
+    state_fields(w);
+    w.save(dir + "/plane_env.bin");
   }
   void load_state(const std::string& dir, env::Observations<float>& obs) {
-    std::ifstream f(dir + "/plane_env.txt");
-    for (Index i = 0; i < x_.size(); ++i) f >> x_.data()[i] >> v_.data()[i];
-    for (int& a : age_) f >> a;
-    for (Index e = 0; e < n_; ++e) f >> sums_(e);
-    core::Rng::State s;
-    f >> s.key >> s.counter >> s.used;
-    for (auto& b : s.block) f >> b;
-    rng_.set_state(s);
+    core::StateReader r(dir + "/plane_env.bin");
+    state_fields(r);
+    r.finish();
     observe(obs);
+  }
+  template <class Archive>
+  void state_fields(Archive& a) {
+    a.field("x", x_);
+    a.field("v", v_);
+    a.field("age", age_);
+    a.field("sums", sums_);
+    a.field("rng", rng_);
   }
 
  private:

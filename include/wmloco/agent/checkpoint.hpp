@@ -12,12 +12,11 @@
 ///   belong to the same iteration.
 
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include <wmloco/agent/update.hpp>
+#include <wmloco/core/file.hpp>
 #include <wmloco/core/json.hpp>
 #include <wmloco/nn/serialize.hpp>
 
@@ -106,16 +105,7 @@ void save_checkpoint(const std::string& dir, Model<S>& m, Trainer<S>& tr) {
   j.set("proprio_normalizer_count", m.proprio_normalizer.count);
   j.set("amp_normalizer_count", m.discriminator.normalizer.count);
   j.set("rng", detail::rng_json(tr.rng.state()));
-  const std::string path = dir + "/state.json", tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::trunc);
-    WMLOCO_REQUIRE(f.good(), "cannot open '", tmp, "' for writing");
-    f << j.dump(2) << "\n";
-    WMLOCO_REQUIRE(f.good(), "writing '", tmp, "' failed");
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  WMLOCO_REQUIRE(!ec, "cannot rename '", tmp, "' to '", path, "': ", ec.message());
+  core::write_file_atomic(dir + "/state.json", j.dump(2) + "\n");
 }
 
 /// Restores a checkpoint written by `save_checkpoint` into a model and trainer built with the
@@ -124,11 +114,7 @@ void save_checkpoint(const std::string& dir, Model<S>& m, Trainer<S>& tr) {
 template <Scalar S>
 void load_checkpoint(const std::string& dir, Model<S>& m, Trainer<S>& tr) {
   const std::string json_path = dir + "/state.json";
-  std::ifstream f(json_path);
-  WMLOCO_REQUIRE(f.good(), "cannot open checkpoint state '", json_path, "'");
-  std::stringstream text;
-  text << f.rdbuf();
-  const auto j = core::Json::parse(text.str());
+  const auto j = core::Json::parse(core::read_file(json_path, "checkpoint state"));
   WMLOCO_REQUIRE(j.at("format").as_string("format") == "wmloco-checkpoint v1", json_path,
                  ": not a wmloco-checkpoint v1 file");
   const auto method = j.at("method").as_string("method");

@@ -17,6 +17,7 @@
 
 #include <wmloco/core/eigen.hpp>
 #include <wmloco/core/geometry.hpp>
+#include <wmloco/core/state_file.hpp>
 
 namespace wmloco::env {
 
@@ -87,6 +88,13 @@ concept RobotSim = requires(T& sim, const T& csim, std::span<const core::Aabb<do
   { csim.contact_forces() } -> std::convertible_to<ConstMatRef<double>>;
   { csim.time() } -> std::convertible_to<ConstVecRef<double>>;
   { csim.blown_up() } -> std::convertible_to<std::span<const std::uint8_t>>;
+};
+
+/// A sim that lists its complete mutable state (`state_fields`, see core/state_file.hpp), so
+/// a task over it can be checkpointed and resumed exactly.
+template <class T>
+concept ArchivableSim = RobotSim<T> && requires(T& sim, core::StateWriter& archive) {
+  sim.state_fields(archive);
 };
 
 /// The row block index of body `name` in a sim's body read-backs, or −1.

@@ -33,6 +33,7 @@
 #include <wmloco/core/eigen.hpp>
 #include <wmloco/core/geometry.hpp>
 #include <wmloco/core/rng.hpp>
+#include <wmloco/core/state_file.hpp>
 #include <wmloco/core/thread_pool.hpp>
 #include <wmloco/env/concepts.hpp>
 #include <wmloco/env/config.hpp>
@@ -175,6 +176,27 @@ class LocomotionTask {
   /// Per-env control steps until the time limit.
   long max_episode_steps() const { return max_steps_; }
 
+  /// Writes the whole state of the task and its sim, with `obs` (the observations the agent
+  /// consumes next), to `dir`/env_state.bin atomically. Needs a sim that lists its state.
+  void save_state(const std::string& dir, const Observations<S>& obs)
+    requires ArchivableSim<Sim>
+  {
+    core::StateWriter w;
+    state_fields(w, obs);
+    w.save(dir + "/env_state.bin");
+  }
+  /// Restores what `save_state` wrote, into a task built with the same configuration, and the
+  /// observations into `obs`; the next `step` continues bit-exactly. A file of another
+  /// configuration is refused naming the first field that differs (the task is then unusable).
+  void load_state(const std::string& dir, Observations<S>& obs)
+    requires ArchivableSim<Sim>
+  {
+    core::StateReader r(dir + "/env_state.bin");
+    obs = Observations<S>::zeros(spec(), n_);
+    state_fields(r, obs);
+    r.finish();
+  }
+
   /// Resets every env and writes their first observations.
   void reset_all(Observations<S>& obs) {
     std::vector<Index> all(static_cast<std::size_t>(n_));
@@ -252,6 +274,44 @@ class LocomotionTask {
   std::vector<sensors::FrameHistory<double>> history_;
   rewards::StepInputs<double> in_;
   RowVecX<double> reward_;
+
+  // the state carried from one step to the next (scratch recomputed every step is left out)
+  template <class Archive, class Obs>
+  void state_fields(Archive& a, Obs& obs) {
+    static_assert(core::StateValue<core::Rng>);
+    a.field("task/rngs", rngs_);
+    a.field("task/curriculum_level", curriculum_.level);
+    a.field("task/curriculum_column", curriculum_.column);
+    a.field("task/tile", tile_);
+    a.field("task/steps", steps_);
+    a.field("task/standing", standing_);
+    a.field("task/reset_flag", reset_flag_);
+    a.field("task/friction", friction_);
+    a.field("task/added_mass", added_mass_);
+    a.field("task/stuck_x", stuck_x_);
+    a.field("task/score_xy", score_xy_);
+    a.field("task/score_yaw", score_yaw_);
+    a.field("task/pushes", pushes_);
+    a.field("task/command", command_);
+    a.field("task/action", action_);
+    a.field("task/prev_action", prev_action_);
+    a.field("task/gravity", gravity_);
+    a.field("task/yaw", yaw_);
+    a.field("task/foot_pos", foot_pos_);
+    a.field("task/foot_quat", foot_quat_);
+    a.field("task/amp_now", amp_now_);
+    a.field("task/frame", frame_);
+    a.field("task/depth", depth_);
+    history_[0].state_fields(a);
+    manager_[0].state_fields(a);
+    sim_.state_fields(a);
+    a.field("obs/proprio", obs.proprio);
+    a.field("obs/proprio_frame", obs.proprio_frame);
+    a.field("obs/depth", obs.depth);
+    a.field("obs/command", obs.command);
+    a.field("obs/privileged", obs.privileged);
+    a.field("obs/amp_state", obs.amp_state);
+  }
 
   static Clock::time_point now() { return Clock::now(); }
   Clock::time_point lap(Clock::time_point t0, double& acc) const {

@@ -19,12 +19,11 @@
 
 #include <cstdint>
 #include <cstring>
-#include <filesystem>
-#include <fstream>
 #include <string>
 #include <vector>
 
 #include <wmloco/core/check.hpp>
+#include <wmloco/core/file.hpp>
 #include <wmloco/nn/adam.hpp>
 #include <wmloco/nn/arena.hpp>
 
@@ -85,28 +84,13 @@ void save_tensors(const std::string& path, const std::vector<TensorView<S>>& ten
   for (const auto& t : tensors)
     out.append(reinterpret_cast<const char*>(t.data),
                static_cast<std::size_t>(t.rows * t.cols) * sizeof(S));
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    WMLOCO_REQUIRE(f.good(), "cannot open '", tmp, "' for writing");
-    f.write(out.data(), static_cast<std::streamsize>(out.size()));
-    f.flush();
-    WMLOCO_REQUIRE(f.good(), "writing '", tmp, "' failed");
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  WMLOCO_REQUIRE(!ec, "cannot rename '", tmp, "' to '", path, "': ", ec.message());
+  core::write_file_atomic(path, out);
 }
 
 /// Reads `path` into the given tensors, checking every name and shape. \return the counter
 template <Scalar S>
 std::uint64_t load_tensors(const std::string& path, const std::vector<TensorView<S>>& tensors) {
-  std::string bytes;
-  {
-    std::ifstream f(path, std::ios::binary);
-    WMLOCO_REQUIRE(f.good(), "cannot open weights file '", path, "'");
-    bytes.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
-  }
+  const std::string bytes = core::read_file(path, "weights file");
   detail::Reader r{bytes, path};
   WMLOCO_REQUIRE(bytes.size() >= sizeof(weights_magic) &&
                      std::memcmp(bytes.data(), weights_magic, sizeof(weights_magic)) == 0,

@@ -7,6 +7,7 @@
 #include <string_view>
 
 #include <wmloco/core/eigen.hpp>
+#include <wmloco/core/state_file.hpp>
 #include <wmloco/rewards/inputs.hpp>
 
 namespace wmloco::rewards {
@@ -19,11 +20,14 @@ concept RewardTerm = Scalar<S> && requires(T& t, const StepInputs<S>& in,
   { t.evaluate(in, out) } -> std::same_as<void>;
 };
 
-/// A term with per-env state: `resize(N)` once, `reset(mask)` at episode starts.
+/// A term with per-env state: `resize(N)` once, `reset(mask)` at episode starts, and
+/// `state_fields(archive)` listing that state for checkpoints (core/state_file.hpp).
 template <class T, class S>
-concept StatefulRewardTerm = RewardTerm<T, S> && requires(T& t, Index n, const EnvMask& mask) {
+concept StatefulRewardTerm = RewardTerm<T, S> && requires(T& t, Index n, const EnvMask& mask,
+                                                          core::StateWriter& archive) {
   { t.resize(n) } -> std::same_as<void>;
   { t.reset(mask) } -> std::same_as<void>;
+  t.state_fields(archive);
 };
 
 }  // namespace wmloco::rewards

@@ -68,7 +68,10 @@ class RewardManager {
     values_ = RowMatrix::Zero(active, envs_);
     raw_episode_sums_ = RowMatrix::Zero(active, envs_);
     for_each_term([&](auto& term) {
-      if constexpr (StatefulRewardTerm<std::decay_t<decltype(term)>, S>) term.resize(envs_);
+      using T = std::decay_t<decltype(term)>;
+      static_assert(StatefulRewardTerm<T, S> || !requires { term.resize(envs_); },
+                    "a reward term with per-env state must also list it in state_fields");
+      if constexpr (StatefulRewardTerm<T, S>) term.resize(envs_);
     });
   }
 
@@ -104,6 +107,20 @@ class RewardManager {
       if (mask[j]) {
         raw_episode_sums_.col(j).setZero();
       }
+  }
+
+  /// The episode sums and every stateful term's state, for checkpoints (core/state_file.hpp).
+  template <class Archive>
+  void state_fields(Archive& a) {
+    a.field("rewards/raw_episode_sums", raw_episode_sums_);
+    a.field("rewards/values", values_);
+    for_each_term([&](auto& term) {
+      using T = std::decay_t<decltype(term)>;
+      if constexpr (StatefulRewardTerm<T, S>) {
+        core::PrefixedArchive<Archive> p{a, "rewards/" + std::string(T::name) + "/"};
+        term.state_fields(p);
+      }
+    });
   }
 
   /// N, the number of envs.

@@ -69,6 +69,13 @@ class FrameHistory {
     primed_[static_cast<std::size_t>(e)] = 0;
   }
 
+  /// The frames and the primed flags, for checkpoints (core/state_file.hpp).
+  template <class Archive>
+  void state_fields(Archive& a) {
+    a.field("history/data", data_);
+    a.field("history/primed", primed_);
+  }
+
   /// (F·D) × N, newest frame first in each column.
   const MatX<S>& data() const { return data_; }
   /// The frames pushed `age` steps ago (0 = newest) of every env: a D × N view.

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include <wmloco/core/check.hpp>
+#include <wmloco/core/state_file.hpp>
 #include <wmloco/core/geometry.hpp>
 #include <wmloco/core/thread_pool.hpp>
 #include <wmloco/env/concepts.hpp>
@@ -188,6 +189,52 @@ class ReferenceSim {
   const MatX<double>& contact_forces() const { return contact_; }
   const VecX<double>& time() const { return time_; }
   std::span<const std::uint8_t> blown_up() const { return blown_; }
+
+  /// The complete mutable state (see core/state_file.hpp): every env's configuration,
+  /// velocities, time, warm start, randomised friction and base mass, the blow-up flags and the
+  /// read-backs (a blown-up env keeps its last good read-back, which its state cannot give).
+  template <class Archive>
+  void state_fields(Archive& a) {
+    a.field("sim/friction", friction_);
+    a.field("sim/friction_set", friction_set_);
+    a.field("sim/blown", blown_);
+    a.field("sim/base_pos", base_pos_);
+    a.field("sim/base_quat", base_quat_);
+    a.field("sim/lin_world", lin_world_);
+    a.field("sim/ang_world", ang_world_);
+    a.field("sim/lin_base", lin_base_);
+    a.field("sim/ang_base", ang_base_);
+    a.field("sim/joint_pos", joint_pos_);
+    a.field("sim/joint_vel", joint_vel_);
+    a.field("sim/joint_torque", joint_torque_);
+    a.field("sim/body_pos", body_pos_);
+    a.field("sim/body_quat", body_quat_);
+    a.field("sim/contact", contact_);
+    a.field("sim/applied", applied_);
+    a.field("sim/time", time_);
+    std::vector<int> warm_pairs;  // (geom, box) of the warm-start contacts
+    for (std::size_t e = 0; e < datas_.size(); ++e) {
+      Data& d = datas_[e];
+      core::PrefixedArchive<Archive> p{a, "sim/env" + std::to_string(e) + "/"};
+      p.field("q", d.q);
+      p.field("v", d.v);
+      p.field("time", d.time);
+      p.field("base_mass", models_[e].bodies[0].inertia.mass);
+      p.field("warm_count", d.warm_contact_count);
+      warm_pairs.resize(2 * d.warm_contacts.size());
+      for (std::size_t k = 0; k < d.warm_contacts.size(); ++k) {
+        warm_pairs[2 * k] = d.warm_contacts[k].geom;
+        warm_pairs[2 * k + 1] = d.warm_contacts[k].box;
+      }
+      p.field("warm_pairs", warm_pairs);
+      for (std::size_t k = 0; k < d.warm_contacts.size(); ++k) {
+        d.warm_contacts[k].geom = warm_pairs[2 * k];
+        d.warm_contacts[k].box = warm_pairs[2 * k + 1];
+      }
+      p.field("warm_lambda", d.warm_contact_lambda);
+      p.field("warm_dry_lambda", d.warm_dry_lambda);
+    }
+  }
 
   /// The physics state of one env (for tests and tools).
   const Data& data(Index env) const { return datas_[static_cast<std::size_t>(env)]; }

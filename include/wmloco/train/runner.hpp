@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -50,13 +51,15 @@ inline agent::Inputs agent_inputs(const env::ObservationSpec& s, const agent::In
 }
 
 /// An env whose whole state can be saved and restored, so a resumed run continues exactly.
-/// `load_state` refills the observations of the restored state.
+/// `save_state` is given the observations the agent consumes next (an env may store them or
+/// recompute them); `load_state` refills them.
 template <class E>
-concept CheckpointableEnv = env::Env<E> && requires(E& e, const E& ce, const std::string& dir,
-                                                    env::Observations<typename E::Scalar>& obs) {
-  ce.save_state(dir);
-  e.load_state(dir, obs);
-};
+concept CheckpointableEnv =
+    env::Env<E> && requires(E& e, const std::string& dir,
+                            env::Observations<typename E::Scalar>& obs) {
+      e.save_state(dir, std::as_const(obs));
+      e.load_state(dir, obs);
+    };
 
 template <env::Env E>
 class Runner {
@@ -91,7 +94,7 @@ class Runner {
   /// experience does not.
   void save(const std::string& dir) {
     agent::save_checkpoint(dir, model_, trainer_);
-    if constexpr (CheckpointableEnv<E>) env_.save_state(dir);
+    if constexpr (CheckpointableEnv<E>) env_.save_state(dir, obs_);
   }
   void load(const std::string& dir) {
     agent::load_checkpoint(dir, model_, trainer_);

@@ -49,6 +49,11 @@ struct FeetAirTime {
     air_time.assign(static_cast<std::size_t>(2 * n), S(0));
     last_contact.assign(static_cast<std::size_t>(2 * n), 0);
   }
+  template <class Archive>
+  void state_fields(Archive& a) {
+    a.field("air_time", air_time);
+    a.field("last_contact", last_contact);
+  }
   void reset(const EnvMask& mask) {
     for (Index j = 0; j < mask.size(); ++j)
       if (mask[j])

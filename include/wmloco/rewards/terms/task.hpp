@@ -72,6 +72,11 @@ struct NoProgress {
     filtered.assign(static_cast<std::size_t>(n), S(0));
     fresh.assign(static_cast<std::size_t>(n), 1);
   }
+  template <class Archive>
+  void state_fields(Archive& a) {
+    a.field("filtered", filtered);
+    a.field("fresh", fresh);
+  }
   void reset(const EnvMask& mask) {
     for (Index j = 0; j < mask.size(); ++j)
       if (mask[j]) fresh[static_cast<std::size_t>(j)] = 1;

@@ -79,6 +79,10 @@ struct StairTreadSequence {
   std::vector<EnvState> state;  ///< [N]
 
   void resize(Index n) { state.assign(static_cast<std::size_t>(n), EnvState{}); }
+  template <class Archive>
+  void state_fields(Archive& a) {
+    a.field("state", state);
+  }
   void reset(const EnvMask& mask) {
     for (Index j = 0; j < mask.size(); ++j)
       if (mask[j]) state[static_cast<std::size_t>(j)] = EnvState{};
@@ -165,6 +169,13 @@ struct StoneTopContact {
     stones = 0;
     sized = false;
     consumed.clear();
+  }
+  /// M is fixed by the first step, so the flags' size is state too.
+  template <class Archive>
+  void state_fields(Archive& a) {
+    a.field("stones", stones);
+    a.field("sized", sized);
+    a.field("consumed", consumed, /*resize=*/true);
   }
   void reset(const EnvMask& mask) {
     for (Index j = 0; j < mask.size(); ++j)
