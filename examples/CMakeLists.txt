@@ -1,13 +1,19 @@
 # One program per idea. Every example accepts --smoke (a run of seconds) and is registered with
 # CTest in that mode, so examples cannot rot.
+
+# example.<test>.smoke: `program ARGN --smoke`
+function(wmloco_add_smoke_test test program)
+  if(BUILD_TESTING AND WMLOCO_BUILD_TESTS)
+    add_test(NAME example.${test}.smoke COMMAND ${program} ${ARGN} --smoke
+             WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+    set_tests_properties(example.${test}.smoke PROPERTIES LABELS "example")
+  endif()
+endfunction()
+
 function(wmloco_add_example name)
   add_executable(${name} ${name}.cpp ${ARGN})
   target_link_libraries(${name} PRIVATE wmloco_dev)
-  if(BUILD_TESTING AND WMLOCO_BUILD_TESTS)
-    add_test(NAME example.${name}.smoke COMMAND ${name} --smoke
-             WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-    set_tests_properties(example.${name}.smoke PROPERTIES LABELS "example")
-  endif()
+  wmloco_add_smoke_test(${name} ${name})
 endfunction()
 
 file(GLOB example_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)

@@ -43,32 +43,20 @@ int run(int argc, char** argv) {
   s.add("deploy.steps", steps, "control steps to run");
 
   // a run's resolved configuration first (the architecture must match its checkpoint)
-  std::string run_dir;
-  bool smoke = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--run-dir" && i + 1 < argc) run_dir = argv[i + 1];
-    smoke = smoke || arg == "--smoke";
-  }
-  if (smoke) run_dir.clear();
-  if (!run_dir.empty()) {
-    WMLOCO_REQUIRE(std::filesystem::exists(run_dir + "/config.cfg"), "no '", run_dir,
-                   "/config.cfg': is '", run_dir, "' a train run directory?");
-    s.load_file(run_dir + "/config.cfg");
-  }
+  const std::string run_dir = examples::load_run_config(argc, argv, s);
   std::vector<std::string> switches;
   if (!examples::parse_command_line(argc, argv, s,
                                     {{"--run-dir", "train.run_dir"}, {"--steps", "deploy.steps"}},
                                     switches, {"--smoke"}, usage))
     return 0;
+  const bool smoke = examples::has(switches, "--smoke");
   if (smoke) steps = 50;
   WMLOCO_REQUIRE(steps >= 1, "deploy.steps must be >= 1, got ", steps);
 
   // one robot, one thread for everything: the robot's computer runs the loop alone
   Eigen::setNbThreads(1);
-  const Index trained_envs = c.env.num_envs;
-  env::Config e = env::evaluation_config(terrain::Tier::easy, terrain::TerrainClass::stairs,
-                                         c.env, c.env.seed);
+  env::Config e =
+      env::evaluation_config(terrain::Tier::easy, terrain::TerrainClass::stairs, c.env, c.env.seed);
   e.num_envs = 1;
   e.threads = 1;
   c.sim_threads = 1;
@@ -76,12 +64,8 @@ int run(int argc, char** argv) {
   auto& task = rig.task;
 
   // the model: the run's architecture, its checkpoint's weights (or fresh ones)
-  auto a = c.agent;
-  a.inputs = train::agent_inputs(task.spec(), c.agent.inputs);
-  auto model = agent::make_model<float>(a);
+  auto model = examples::run_model(c, task.spec(), run_dir.empty() ? "" : run_dir + "/checkpoint");
   if (!run_dir.empty()) {
-    auto trainer = agent::make_trainer(model, trained_envs);  // holds the optimiser state only
-    agent::load_checkpoint(run_dir + "/checkpoint", model, trainer);
     std::cout << "deploy: weights of " << run_dir << "/checkpoint\n";
   } else {
     std::cout << "deploy: freshly initialised weights (no --run-dir): latency only, the robot "
@@ -127,20 +111,13 @@ int run(int argc, char** argv) {
               1 / task.spec().control_dt, episodes, agent::name_of(c.agent.method));
   print_latency("policy call", policy_us, budget_us);
   print_latency("control step", step_us, budget_us);
-  std::printf("weights: %lld bytes (float32), %lld without the critic, which deployment "
-              "does not run\n",
-              static_cast<long long>(bytes),
-              static_cast<long long>(bytes - critic * Index(sizeof(float))));
+  std::printf(
+      "weights: %lld bytes (float32), %lld without the critic, which deployment "
+      "does not run\n",
+      static_cast<long long>(bytes), static_cast<long long>(bytes - critic * Index(sizeof(float))));
   return 0;
 }
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  try {
-    return run(argc, argv);
-  } catch (const wmloco::Error& e) {
-    std::cerr << "deploy: " << e.what() << "\n";
-    return 2;
-  }
-}
+int main(int argc, char** argv) { return examples::guarded_main("deploy", argc, argv, run); }

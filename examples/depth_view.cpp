@@ -7,7 +7,7 @@
 //              ground footprint of their cropped depth rays.
 //
 // usage: depth_view [--class flat|stairs|gap|stones] [--tier easy|medium|hard|real]
-//                   [--out DIR] [--smoke]
+//                   [--out DIR] [--config FILE] [--set key=value ...] [--smoke]
 // --smoke writes into a fresh temporary directory and checks the images are plausible.
 
 #include <cmath>
@@ -20,18 +20,17 @@
 #include <wmloco/sensors.hpp>
 #include <wmloco/terrain.hpp>
 
+#include "common/command_line.hpp"
+
 using namespace wmloco;
 using S = float;
 using Pose = core::Pose<S>;
 
 namespace {
 
-terrain::TerrainClass class_from_name(const std::string& name) {
-  for (auto c : terrain::all_classes)
-    if (name == terrain::class_name(c)) return c;
-  WMLOCO_REQUIRE(false, "--class must be flat, stairs, gap or stones, got '", name, "'");
-  return terrain::TerrainClass::flat;
-}
+constexpr const char* usage =
+    "depth_view: one tile's depth image (full and cropped) and top view, for two G1 stances\n"
+    "  --class flat|stairs|gap|stones  --tier easy|medium|hard|real  --out DIR  --smoke";
 
 // the G1 standing upright facing +x at ground point (x, y, z): torso link ~0.8 m above the
 // ground, feet 0.1 m either side of the centre line, ankles 3.5 cm up (sole on the ground)
@@ -46,39 +45,28 @@ Stance stance_at(const Vec3<S>& ground) {
       {{ground + Vec3<S>(0, S(0.1), S(0.035)), up}, {ground + Vec3<S>(0, S(-0.1), S(0.035)), up}}};
 }
 
-}  // namespace
-
-int main(int argc, char** argv) try {
+int run(int argc, char** argv) {
   std::string cls_name = "stairs", tier_name = "medium", out_dir = ".";
-  bool smoke = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      WMLOCO_REQUIRE(i + 1 < argc, a, " needs a value");
-      return argv[++i];
-    };
-    if (a == "--smoke") {
-      smoke = true;
-    } else if (a == "--class") {
-      cls_name = value();
-    } else if (a == "--tier") {
-      tier_name = value();
-    } else if (a == "--out") {
-      out_dir = value();
-    } else {
-      WMLOCO_REQUIRE(false, "unknown argument '", a, "'");
-    }
-  }
-  if (smoke) {
-    out_dir = (std::filesystem::temp_directory_path() / "wmloco_depth_view_smoke").string();
-    std::filesystem::remove_all(out_dir);
-  }
+  train::Settings s;
+  examples::add_choice(s, "class", {"flat", "stairs", "gap", "stones"}, cls_name,
+                       "terrain class of the tile");
+  examples::add_choice(s, "tier", {"easy", "medium", "hard", "real"}, tier_name,
+                       "evaluation tier of the tile");
+  s.add("out", out_dir, "output directory");
+  std::vector<std::string> switches;
+  if (!examples::parse_command_line(argc, argv, s,
+                                    {{"--class", "class"}, {"--tier", "tier"}, {"--out", "out"}},
+                                    switches, {"--smoke"}, usage))
+    return 0;
+  const bool smoke = examples::has(switches, "--smoke");
+  if (smoke) out_dir = examples::fresh_smoke_dir("depth_view");
   std::filesystem::create_directories(out_dir);
 
   // the terrain: one tile with its low corner at the origin
   const terrain::WorldConfig<S> wcfg;
-  const auto tile = terrain::make_tier_tile(
-      wcfg, class_from_name(cls_name), terrain::tier_from_name(tier_name), terrain::Split::eval, 7);
+  const auto tile =
+      terrain::make_tier_tile(wcfg, terrain::class_from_name(cls_name),
+                              terrain::tier_from_name(tier_name), terrain::Split::eval, 7);
   const auto world = terrain::make_single_tile_world(tile);
 
   // two robots: at the spawn point, and 0.8 m before the obstacle on the tile's centre line
@@ -181,7 +169,8 @@ int main(int argc, char** argv) try {
     std::filesystem::remove_all(out_dir);
   }
   return 0;
-} catch (const std::exception& e) {
-  std::fprintf(stderr, "depth_view: %s\n", e.what());
-  return 1;
 }
+
+}  // namespace
+
+int main(int argc, char** argv) { return examples::guarded_main("depth_view", argc, argv, run); }

@@ -1,6 +1,17 @@
-# bind_mujoco runs the locomotion task on MuJoCo: link it when MuJoCo is found (otherwise it
-# builds as a stub that prints a skip note). Included by examples/CMakeLists.txt.
-if(TARGET bind_mujoco AND TARGET mujoco::mujoco)
-  target_link_libraries(bind_mujoco PRIVATE mujoco::mujoco)
-  target_compile_definitions(bind_mujoco PRIVATE WMLOCO_HAVE_MUJOCO=1)
+# The programs that run the locomotion task on MuJoCo link it when it is found: bind_mujoco, and
+# train and evaluate with --backend mujoco (without MuJoCo, bind_mujoco builds as a stub that
+# prints a skip note and --backend mujoco is an error that says so). Included by
+# examples/CMakeLists.txt.
+if(TARGET mujoco::mujoco)
+  foreach(program bind_mujoco train evaluate)
+    if(TARGET ${program})
+      target_link_libraries(${program} PRIVATE mujoco::mujoco)
+      target_compile_definitions(${program} PRIVATE WMLOCO_HAVE_MUJOCO=1)
+    endif()
+  endforeach()
+  foreach(program train evaluate)
+    if(TARGET ${program})
+      wmloco_add_smoke_test(${program}.mujoco ${program} --backend mujoco)
+    endif()
+  endforeach()
 endif()

@@ -7,7 +7,7 @@
 //   index.png:          all sixteen pictures in a grid, rows = classes, columns = tiers;
 //   index.md:           the list of files with each tile's box count and crop depth range.
 //
-// usage: terrain_gallery [--out DIR] [--seed S] [--smoke]
+// usage: terrain_gallery [--out DIR] [--seed S] [--config FILE] [--set key=value ...] [--smoke]
 // --smoke writes into a fresh temporary directory, checks the images and removes them.
 
 #include <algorithm>
@@ -23,6 +23,8 @@
 #include <wmloco/terrain.hpp>
 #include <wmloco/train/plot.hpp>
 
+#include "common/command_line.hpp"
+
 using namespace wmloco;
 using S = float;
 using Pose = core::Pose<S>;
@@ -32,40 +34,27 @@ namespace {
 constexpr terrain::Tier all_tiers[] = {terrain::Tier::easy, terrain::Tier::medium,
                                        terrain::Tier::hard, terrain::Tier::real};
 
+constexpr const char* usage =
+    "terrain_gallery: every evaluation class and tier as a top view beside the spawn's depth\n"
+    "  --out DIR  --seed S  --smoke";
+
 std::string upper(std::string s) {
   for (auto& c : s) c = char(std::toupper(static_cast<unsigned char>(c)));
   return s;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) try {
+int run(int argc, char** argv) {
   std::string out_dir = "terrain_gallery";
   std::uint64_t seed = 7;
-  bool smoke = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      WMLOCO_REQUIRE(i + 1 < argc, a, " needs a value");
-      return argv[++i];
-    };
-    if (a == "--smoke") {
-      smoke = true;
-    } else if (a == "--out") {
-      out_dir = value();
-    } else if (a == "--seed") {
-      const std::string v = value();
-      WMLOCO_REQUIRE(!v.empty() && v.find_first_not_of("0123456789") == std::string::npos,
-                     "--seed must be a non-negative integer, got '", v, "'");
-      seed = std::stoull(v);
-    } else {
-      WMLOCO_REQUIRE(false, "unknown argument '", a, "'; valid: --out DIR --seed S --smoke");
-    }
-  }
-  if (smoke) {
-    out_dir = (std::filesystem::temp_directory_path() / "wmloco_terrain_gallery_smoke").string();
-    std::filesystem::remove_all(out_dir);
-  }
+  train::Settings s;
+  s.add("out", out_dir, "output directory");
+  s.add("seed", seed, "experiment seed of the evaluation tiles");
+  std::vector<std::string> switches;
+  if (!examples::parse_command_line(argc, argv, s, {{"--out", "out"}, {"--seed", "seed"}}, switches,
+                                    {"--smoke"}, usage))
+    return 0;
+  const bool smoke = examples::has(switches, "--smoke");
+  if (smoke) out_dir = examples::fresh_smoke_dir("terrain_gallery");
   std::filesystem::create_directories(out_dir);
 
   const terrain::WorldConfig<S> wcfg;
@@ -106,11 +95,11 @@ int main(int argc, char** argv) try {
                       (cc.crop_u0 + cc.crop_width) * scale - 1,
                       (cc.crop_v0 + cc.crop_height) * scale - 1, core::Rgb{255, 60, 60});
 
-      core::Image pic = core::Image::filled(top.width + depth.width + 3 * pad,
-                                            std::max(top.height, depth.height) + label_h + 2 * pad,
-                                            grey);
-      const std::string name = std::string(terrain::class_name(cls)) + "_" +
-                               terrain::tier_name(tier);
+      core::Image pic =
+          core::Image::filled(top.width + depth.width + 3 * pad,
+                              std::max(top.height, depth.height) + label_h + 2 * pad, grey);
+      const std::string name =
+          std::string(terrain::class_name(cls)) + "_" + terrain::tier_name(tier);
       train::draw_text(pic, pad, pad, upper(name), white);
       core::blit(pic, top, pad, pad + label_h);
       core::blit(pic, depth, 2 * pad + top.width, pad + label_h);
@@ -120,15 +109,15 @@ int main(int argc, char** argv) try {
       const auto c = crop.col(0);
       char row[256];
       std::snprintf(row, sizeof row, "| %s | %s | [%s.png](%s.png) | %zu | %.3f / %.3f / %.3f |\n",
-                    terrain::class_name(cls), terrain::tier_name(tier), name.c_str(),
-                    name.c_str(), tile.boxes.size(), double(c.minCoeff()), double(c.mean()),
+                    terrain::class_name(cls), terrain::tier_name(tier), name.c_str(), name.c_str(),
+                    tile.boxes.size(), double(c.minCoeff()), double(c.mean()),
                     double(c.maxCoeff()));
       md << row;
       std::printf("%s", row);
 
       if (smoke) {
-        WMLOCO_REQUIRE(c.minCoeff() >= cc.near / cc.far && c.maxCoeff() <= 1,
-                       "smoke: ", name, " crop depth outside [near/far, 1]");
+        WMLOCO_REQUIRE(c.minCoeff() >= cc.near / cc.far && c.maxCoeff() <= 1, "smoke: ", name,
+                       " crop depth outside [near/far, 1]");
         // the spawn stands on ground, so part of the view must return before the far plane
         WMLOCO_REQUIRE(c.minCoeff() < 1, "smoke: ", name, " crop sees nothing");
       }
@@ -153,7 +142,10 @@ int main(int argc, char** argv) try {
     std::filesystem::remove_all(out_dir);
   }
   return 0;
-} catch (const std::exception& e) {
-  std::fprintf(stderr, "terrain_gallery: %s\n", e.what());
-  return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return examples::guarded_main("terrain_gallery", argc, argv, run);
 }

@@ -1,10 +1,13 @@
-// Trains WM-LOCO (or the PPO baseline) on the reference stepper, then evaluates the policy at the
-// Easy tier with the paper's protocol. Everything lands in the run directory: the resolved
-// configuration, a CSV log, PNG learning curves, the checkpoint and the evaluation tables.
+// Trains WM-LOCO (or the PPO baseline) on the reference stepper or on MuJoCo (when built with
+// it), then evaluates the policy at the Easy tier with the paper's protocol on the same
+// simulator. Everything lands in the run directory: the resolved configuration, a CSV log, PNG
+// learning curves, the checkpoint and the evaluation tables; --resume continues a run with its
+// saved configuration.
 //
 //   train [--method wmloco|ppo] [--terrain stairs|gap|stones|mixed] [--envs N] [--threads T]
 //         [--iterations K] [--seed S] [--run-dir DIR] [--time-budget SECONDS]
-//         [--config FILE] [--set key=value ...] [--resume] [--no-eval] [--smoke]
+//         [--backend reference|mujoco] [--config FILE] [--set key=value ...] [--resume]
+//         [--no-eval] [--smoke]
 #include <atomic>
 #include <csignal>
 #include <filesystem>
@@ -23,16 +26,12 @@ std::atomic<bool> g_stop{false};
 extern "C" void on_sigint(int) { g_stop = true; }
 
 constexpr const char* usage =
-    "train: WM-LOCO / PPO training on the reference stepper, then the Easy-tier evaluation\n"
+    "train: WM-LOCO / PPO training, then the Easy-tier evaluation on the same simulator\n"
     "  --method wmloco|ppo  --terrain stairs|gap|stones|mixed  --envs N  --threads T\n"
-    "  --iterations K  --seed S  --run-dir DIR  --time-budget SECONDS  --backend reference\n"
-    "  --config FILE  --set key=value  --resume  --no-eval  --smoke";
-
-eval::TerrainClass eval_class(const std::string& terrain) {
-  if (terrain == "gap") return eval::TerrainClass::gap;
-  if (terrain == "stones") return eval::TerrainClass::stepping_stones;
-  return eval::TerrainClass::stairs;
-}
+    "  --iterations K  --seed S  --run-dir DIR  --time-budget SECONDS\n"
+    "  --backend reference|mujoco (mujoco: when built with MuJoCo)\n"
+    "  --config FILE  --set key=value  --no-eval  --smoke\n"
+    "  --resume (continues DIR with its config.cfg; the command line overrides it)";
 
 // the curves the README promises, from the logged history
 void write_curves(const std::string& dir, const std::vector<train::IterationLog>& logs) {
@@ -57,44 +56,17 @@ void write_curves(const std::string& dir, const std::vector<train::IterationLog>
     core::write_png(dir + "/curves/" + name + ".png", train::line_chart(name, it, y));
 }
 
-int run(int argc, char** argv) {
-  auto c = examples::default_config();
-  auto s = examples::make_settings(c);
-  std::vector<std::string> switches;
-  const bool go =
-      examples::parse_command_line(argc, argv, s,
-                                   {{"--method", "method"},
-                                    {"--terrain", "terrain"},
-                                    {"--envs", "env.num_envs"},
-                                    {"--threads", "env.threads"},
-                                    {"--iterations", "train.iterations"},
-                                    {"--seed", "seed"},
-                                    {"--run-dir", "train.run_dir"},
-                                    {"--time-budget", "train.time_budget_s"},
-                                    {"--backend", "backend"}},
-                                   switches, {"--resume", "--no-eval", "--smoke"}, usage);
-  if (!go) return 0;
-  const bool smoke = examples::has(switches, "--smoke"),
-             resume = examples::has(switches, "--resume");
-  if (smoke) {  // seconds, not minutes: tiny everything, a temporary run directory
-    examples::apply_smoke_sizes(s);
-    c.train.run_dir = (std::filesystem::temp_directory_path() / "wmloco_train_smoke").string();
-    std::filesystem::remove_all(c.train.run_dir);
-  }
-  WMLOCO_REQUIRE(c.backend == "reference", "backend '", c.backend,
-                 "': train runs on the reference stepper; the MuJoCo "
-                 "binding is examples/bind_mujoco.cpp (not wired into train yet)");
-  examples::resolve_terrain(c);
+// one code path for every simulator: the run directory, training, the Easy-tier evaluation
+template <class Sim>
+int train_and_evaluate(const examples::RunConfig& c, const train::Settings& s, bool smoke,
+                       bool resume, bool evaluate) {
   const std::string dir = c.train.run_dir;
   if (resume)
     WMLOCO_REQUIRE(std::filesystem::exists(dir + "/checkpoint/state.json"),
-                   "--resume: no "
-                   "checkpoint in '",
-                   dir, "/checkpoint'");
+                   "--resume: no checkpoint in '", dir, "/checkpoint'");
   else
     WMLOCO_REQUIRE(!std::filesystem::exists(dir), "run directory '", dir,
-                   "' exists: pass "
-                   "--resume to continue it, or choose another --run-dir");
+                   "' exists: pass --resume to continue it, or choose another --run-dir");
   std::filesystem::create_directories(dir);
   {
     std::ofstream f(dir + (resume ? "/config.resumed.cfg" : "/config.cfg"));
@@ -102,16 +74,16 @@ int run(int argc, char** argv) {
   }
 
   Eigen::setNbThreads(c.gemm_threads);
-  examples::ReferenceRig rig(c, c.env);
+  examples::Rig<Sim> rig(c, c.env);
   train::Runner runner(c.train, c.agent, rig.task, examples::load_motion(c));
   if (resume) runner.load(dir + "/checkpoint");
   std::signal(SIGINT, on_sigint);
   const bool tty = isatty(STDOUT_FILENO);
   std::ofstream csv(dir + "/log.csv", resume ? std::ios::app : std::ios::trunc);
   std::vector<train::IterationLog> logs;
-  std::cout << "wmloco train: " << agent::name_of(c.agent.method) << " on '" << c.terrain << "', "
-            << c.env.num_envs << " envs, " << c.env.threads << " threads, " << c.train.iterations
-            << " iterations, run directory " << dir << "\n";
+  std::cout << "wmloco train: " << agent::name_of(c.agent.method) << " on '" << c.terrain << "' ("
+            << c.backend << "), " << c.env.num_envs << " envs, " << c.env.threads << " threads, "
+            << c.train.iterations << " iterations, run directory " << dir << "\n";
   runner.run(
       [&](const train::IterationLog& l) {
         if (logs.empty() && !resume) csv << train::csv_header(l.term_names);
@@ -134,8 +106,8 @@ int run(int argc, char** argv) {
   write_curves(dir, logs);
   if (g_stop) std::cout << "interrupted: checkpoint written\n";
 
-  if (!examples::has(switches, "--no-eval")) {
-    const auto cls = eval_class(c.terrain);
+  if (evaluate) {
+    const auto cls = examples::eval_class(c.terrain);
     env::Config e =
         env::evaluation_config(terrain::Tier::easy, examples::env_class(cls), c.env, c.env.seed);
     e.num_envs = smoke ? 2 : std::min<Index>(c.env.num_envs, 50);
@@ -143,10 +115,9 @@ int run(int argc, char** argv) {
     protocol.smoke = smoke;
     protocol.episodes = smoke ? 2 : 50;
     if (smoke) protocol.time_limit_s = e.termination.episode_length = 1.0;
-    examples::ReferenceRig eval_rig(c, e);
+    examples::Rig<Sim> eval_rig(c, e);
     train::AgentPolicy<float> policy(runner.model(), e.num_envs);
-    const auto method =
-        c.agent.method == agent::Method::ppo ? eval::Method::ppo : eval::Method::wm_loco;
+    const auto method = examples::eval_method(c.agent.method);
     std::cout << "evaluating at the Easy tier (" << protocol.episodes << " episodes, held-out "
               << "terrain, no pushes, no randomisation, " << protocol.time_limit_s << " s)...\n";
     const auto cell =
@@ -164,13 +135,37 @@ int run(int argc, char** argv) {
   return 0;
 }
 
+int run(int argc, char** argv) {
+  auto c = examples::default_config();
+  auto s = examples::make_settings(c);
+  // a resumed run continues with its own configuration (backend included) unless overridden
+  if (examples::on_command_line(argc, argv, "--resume")) examples::load_run_config(argc, argv, s);
+  std::vector<std::string> switches;
+  const bool go =
+      examples::parse_command_line(argc, argv, s,
+                                   {{"--method", "method"},
+                                    {"--terrain", "terrain"},
+                                    {"--envs", "env.num_envs"},
+                                    {"--threads", "env.threads"},
+                                    {"--iterations", "train.iterations"},
+                                    {"--seed", "seed"},
+                                    {"--run-dir", "train.run_dir"},
+                                    {"--time-budget", "train.time_budget_s"},
+                                    {"--backend", "backend"}},
+                                   switches, {"--resume", "--no-eval", "--smoke"}, usage);
+  if (!go) return 0;
+  const bool smoke = examples::has(switches, "--smoke"),
+             resume = examples::has(switches, "--resume");
+  if (smoke) {  // seconds, not minutes: tiny everything, a temporary run directory per backend
+    examples::apply_smoke_sizes(s);
+    c.train.run_dir = examples::fresh_smoke_dir("train_" + c.backend);
+  }
+  examples::resolve_terrain(c);
+  return examples::with_backend(c, [&]<class Sim>(std::type_identity<Sim>) {
+    return train_and_evaluate<Sim>(c, s, smoke, resume, !examples::has(switches, "--no-eval"));
+  });
+}
+
 }  // namespace
 
-int main(int argc, char** argv) {
-  try {
-    return run(argc, argv);
-  } catch (const wmloco::Error& e) {
-    std::cerr << "train: " << e.what() << "\n";
-    return 2;
-  }
-}
+int main(int argc, char** argv) { return examples::guarded_main("train", argc, argv, run); }

@@ -12,9 +12,9 @@
 // and prints the paper's reference values beside the measured ones.
 //
 // usage: world_model_view --run-dir DIR [--ticks 0,25,50,75,99] [--class C] [--tier T]
-//                         [--envs 7] [--out DIR] [--smoke]
-// --smoke builds a tiny fresh model, saves and reloads it from a temporary directory and runs
-// 10 ticks with 2 envs.
+//                         [--envs 7] [--out DIR] [--config FILE] [--set key=value ...] [--smoke]
+// --smoke builds a tiny fresh model (train's --smoke sizes), saves and reloads it from a
+// temporary directory and runs 10 ticks with 2 envs.
 
 #include <algorithm>
 #include <cmath>
@@ -34,8 +34,9 @@ using S = float;
 namespace {
 
 constexpr const char* usage =
-    "world_model_view --run-dir DIR [--ticks 0,25,50,75,99] [--class flat|stairs|gap|stones]\n"
-    "                 [--tier easy|medium|hard|real] [--envs N] [--out DIR] [--smoke]";
+    "world_model_view: the world model's reconstruction of a trained WM-LOCO run\n"
+    "  --run-dir DIR  --ticks 0,25,50,75,99  --class flat|stairs|gap|stones\n"
+    "  --tier easy|medium|hard|real  --envs N  --out DIR  --config FILE  --set key=value  --smoke";
 
 // the proprio frame's groups, in the task's layout [q − q0; q̇; ω; g; a_prev]
 struct Group {
@@ -72,87 +73,46 @@ std::vector<int> parse_ticks(const std::string& list) {
   return out;
 }
 
-// the terrain the run trained on, as an evaluation class
-terrain::TerrainClass class_of(const std::string& terrain) {
-  if (terrain == "gap") return terrain::TerrainClass::gap;
-  if (terrain == "stones") return terrain::TerrainClass::stones;
-  return terrain::TerrainClass::stairs;
-}
-
-// a tiny fresh WM-LOCO run directory (train's --smoke sizes): config.cfg + checkpoint
-void write_smoke_run(const std::string& dir) {
+int run(int argc, char** argv) {
   auto c = examples::default_config();
   auto s = examples::make_settings(c);
-  examples::apply_smoke_sizes(s);
-  examples::resolve_terrain(c);
-  std::filesystem::create_directories(dir);
-  std::ofstream(dir + "/config.cfg") << "# world_model_view --smoke\n" << s.dump();
-  examples::ReferenceRig rig(c, c.env);
-  auto a = c.agent;
-  a.inputs = train::agent_inputs(rig.task.spec(), c.agent.inputs);
-  auto model = agent::make_model<S>(a);
-  auto trainer = agent::make_trainer(model, c.env.num_envs);
-  agent::save_checkpoint(dir + "/checkpoint", model, trainer);
-}
-
-int run(int argc, char** argv) {
-  std::string run_dir, out_dir, ticks_arg = "0,25,50,75,99", cls_arg, tier_arg = "easy";
+  std::string out_dir, ticks_arg = "0,25,50,75,99", cls_arg = "run", tier_arg = "easy";
   Index envs = 7;
-  bool smoke = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      WMLOCO_REQUIRE(i + 1 < argc, "option ", a, " needs a value");
-      return argv[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      std::cout << usage << "\n";
-      return 0;
-    }
-    if (a == "--smoke")
-      smoke = true;
-    else if (a == "--run-dir")
-      run_dir = value();
-    else if (a == "--ticks")
-      ticks_arg = value();
-    else if (a == "--class")
-      cls_arg = value();
-    else if (a == "--tier")
-      tier_arg = value();
-    else if (a == "--out")
-      out_dir = value();
-    else if (a == "--envs") {
-      const std::string v = value();
-      WMLOCO_REQUIRE(!v.empty() && v.size() < 6 &&
-                         v.find_first_not_of("0123456789") == std::string::npos,
-                     "--envs must be a positive integer, got '", v, "'");
-      envs = std::stoll(v);
-    }
-    else
-      WMLOCO_REQUIRE(false, "unknown option '", a, "'; usage: ", usage);
-  }
+  s.add("view.ticks", ticks_arg, "ticks shown in reconstruction.png (of 100 run)");
+  examples::add_choice(s, "view.class", {"run", "flat", "stairs", "gap", "stones"}, cls_arg,
+                       "tile class; run: the run's training terrain (mixed: stairs)");
+  examples::add_choice(s, "view.tier", {"easy", "medium", "hard", "real"}, tier_arg, "tile tier");
+  s.add("view.envs", envs, "parallel envs (the medians are over them)");
+  s.add("view.out", out_dir, "output directory (empty: DIR/world_model_view)");
+
+  // the run's configuration, as train wrote it, then the command line over it
+  std::string run_dir = examples::load_run_config(argc, argv, s);
+  std::vector<std::string> switches;
+  if (!examples::parse_command_line(argc, argv, s,
+                                    {{"--run-dir", "train.run_dir"},
+                                     {"--ticks", "view.ticks"},
+                                     {"--class", "view.class"},
+                                     {"--tier", "view.tier"},
+                                     {"--envs", "view.envs"},
+                                     {"--out", "view.out"}},
+                                    switches, {"--smoke"}, usage))
+    return 0;
+  const bool smoke = examples::has(switches, "--smoke");
   int ticks = 100;
-  if (smoke) {
-    run_dir = (std::filesystem::temp_directory_path() / "wmloco_world_model_view_smoke").string();
-    std::filesystem::remove_all(run_dir);
-    write_smoke_run(run_dir);
+  if (smoke) {  // a fresh tiny model, saved and reloaded below
+    examples::apply_smoke_sizes(s);
+    run_dir = examples::fresh_smoke_dir("world_model_view");
     ticks = 10;
     envs = 2;
     ticks_arg = "0,4,9";
+    out_dir.clear();
   }
-  WMLOCO_REQUIRE(!run_dir.empty(), "--run-dir is required; usage: ", usage);
-  WMLOCO_REQUIRE(envs >= 1, "--envs must be >= 1, got ", envs);
+  WMLOCO_REQUIRE(!run_dir.empty(), "--run-dir DIR is required (a WM-LOCO run train wrote)");
+  WMLOCO_REQUIRE(envs >= 1, "view.envs (--envs) must be >= 1, got ", envs);
   const std::vector<int> shown = parse_ticks(ticks_arg);
   for (int k : shown)
     WMLOCO_REQUIRE(k < ticks, "--ticks: tick ", k, " is beyond the ", ticks, " ticks run");
   if (out_dir.empty()) out_dir = run_dir + "/world_model_view";
-
-  // the run's configuration, as train wrote it
-  auto c = examples::default_config();
-  auto s = examples::make_settings(c);
-  const std::string cfg_path = run_dir + "/config.cfg";
-  WMLOCO_REQUIRE(std::filesystem::exists(cfg_path), "no configuration '", cfg_path, "'");
-  s.load_file(cfg_path);
   examples::resolve_terrain(c);
   if (c.agent.method == agent::Method::ppo) {
     std::cerr << "world_model_view: the run in '" << run_dir << "' is the PPO baseline, which "
@@ -161,8 +121,9 @@ int run(int argc, char** argv) {
   }
 
   // the evaluation tile: fixed command for the whole run
-  const terrain::TerrainClass cls =
-      cls_arg.empty() ? class_of(c.terrain) : terrain::class_from_name(cls_arg);
+  const terrain::TerrainClass cls = cls_arg == "run"
+                                        ? examples::env_class(examples::eval_class(c.terrain))
+                                        : terrain::class_from_name(cls_arg);
   const terrain::Tier tier = terrain::tier_from_name(tier_arg);
   env::Config e = env::evaluation_config(tier, cls, c.env, c.env.seed);
   e.num_envs = envs;
@@ -171,14 +132,9 @@ int run(int argc, char** argv) {
   auto& task = rig.task;
   const env::ObservationSpec spec = task.spec();
 
-  // the model, restored exactly as train saved it (the trainer sized for the training envs)
-  auto a = c.agent;
-  a.inputs = train::agent_inputs(spec, c.agent.inputs);
-  auto m = agent::make_model<S>(a);
-  {
-    auto trainer = agent::make_trainer(m, c.env.num_envs);
-    agent::load_checkpoint(run_dir + "/checkpoint", m, trainer);
-  }
+  // the model, restored exactly as train saved it
+  if (smoke) examples::save_fresh_checkpoint(c, spec, run_dir + "/checkpoint");
+  auto m = examples::run_model(c, spec, run_dir + "/checkpoint");
   WMLOCO_REQUIRE(m.cfg.has_world_model(), "the checkpoint has no world model");
   const auto groups = frame_groups(spec.proprio_frame);
 
@@ -201,14 +157,13 @@ int run(int argc, char** argv) {
 
     // the one-step posterior reconstruction from (h_t, z_t) of this observation
     tape.clear();
-    const auto rec = rssm::decode(
-        m.cfg.world_model, tape, m.arena, m.world_model,
-        rssm::TapeState{tape.constant(state.world_model.deter),
-                        tape.constant(state.world_model.stoch)});
+    const auto rec = rssm::decode(m.cfg.world_model, tape, m.arena, m.world_model,
+                                  rssm::TapeState{tape.constant(state.world_model.deter),
+                                                  tape.constant(state.world_model.stoch)});
     const MatX<S> d_hat = tape.value(rec.depth), p_hat = tape.value(rec.proprio);
     for (Index j = 0; j < envs; ++j) {
-      depth_mse[std::size_t(k)].push_back(
-          double((d_hat.col(j) - obs.depth.col(j)).squaredNorm()) / double(spec.depth));
+      depth_mse[std::size_t(k)].push_back(double((d_hat.col(j) - obs.depth.col(j)).squaredNorm()) /
+                                          double(spec.depth));
       for (std::size_t g = 0; g < groups.size(); ++g) {
         const auto& gr = groups[g];
         const double err = (p_hat.col(j).segment(gr.offset, gr.size) -
@@ -258,16 +213,15 @@ int run(int argc, char** argv) {
   };
   core::write_png(out_dir + "/depth_mse.png",
                   train::line_chart("LOG10 DEPTH MSE PER TICK", tick_axis, log10_of(depth_med)));
-  core::write_png(out_dir + "/proprio_mse.png",
-                  train::line_chart("LOG10 MAX PROPRIO GROUP MSE", tick_axis,
-                                    log10_of(proprio_max)));
+  core::write_png(
+      out_dir + "/proprio_mse.png",
+      train::line_chart("LOG10 MAX PROPRIO GROUP MSE", tick_axis, log10_of(proprio_max)));
 
   // the figure: one row per shown tick, truth | reconstruction | |error|
   const int w = int(spec.depth_width), h = int(spec.depth_height), scale = 8, pad = 8;
   const int label_w = 90, header = 24, cell_w = w * scale + pad, row_h = h * scale + pad;
-  core::Image fig = core::Image::filled(label_w + 3 * cell_w + pad,
-                                        header + int(shown.size()) * row_h + pad,
-                                        core::Rgb{40, 40, 40});
+  core::Image fig = core::Image::filled(
+      label_w + 3 * cell_w + pad, header + int(shown.size()) * row_h + pad, core::Rgb{40, 40, 40});
   const core::Rgb white{255, 255, 255};
   train::draw_text(fig, label_w, 6, "TRUTH", white);
   train::draw_text(fig, label_w + cell_w, 6, "RECONSTRUCTION", white);
@@ -277,8 +231,7 @@ int run(int argc, char** argv) {
     const VecX<S> recon = recon_at[i].cwiseMax(S(0)).cwiseMin(S(1));
     const VecX<S> err = (recon_at[i] - truth_at[i]).cwiseAbs();
     train::draw_text(fig, pad, y0 + h * scale / 2 - 5, "T " + std::to_string(shown[i]), white);
-    core::blit(fig, core::upscale(sensors::depth_image<S>(truth_at[i], w, h), scale), label_w,
-               y0);
+    core::blit(fig, core::upscale(sensors::depth_image<S>(truth_at[i], w, h), scale), label_w, y0);
     core::blit(fig, core::upscale(sensors::depth_image<S>(recon, w, h), scale), label_w + cell_w,
                y0);
     core::blit(fig, core::upscale(sensors::depth_image<S>(err, w, h, 0, S(0.25)), scale),
@@ -324,10 +277,5 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    return run(argc, argv);
-  } catch (const std::exception& e) {
-    std::cerr << "world_model_view: " << e.what() << "\n";
-    return 2;
-  }
+  return examples::guarded_main("world_model_view", argc, argv, run);
 }

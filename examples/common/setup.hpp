@@ -1,15 +1,21 @@
 #pragma once
 // What the example programs share: one configuration (agent, env, run) with every field
-// reachable as a named setting, the G1 on the reference stepper, the locomotion task, and the
-// command line (--config FILE, --set key=value, and the common flags).
+// reachable as a named setting, the G1 on the chosen simulator (the reference stepper, or MuJoCo
+// when the program is built with it), the locomotion task, the run's model, and the command line
+// (common/command_line.hpp).
 #include <algorithm>
 #include <cstdlib>
-#include <iostream>
 #include <memory>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <wmloco/wmloco.hpp>
+
+#include "command_line.hpp"
+#ifdef WMLOCO_HAVE_MUJOCO
+#include "../mujoco/mujoco_sim.hpp"
+#endif
 
 namespace wmloco::examples {
 
@@ -48,13 +54,10 @@ inline train::Settings make_settings(RunConfig& c) {
         a.method = v == "ppo" ? agent::Method::ppo : agent::Method::wmloco;
       },
       [&a] { return std::string(agent::name_of(a.method)); }, "which agent");
-  s.add_choice(
-      "terrain", {"stairs", "gap", "stones", "mixed"},
-      [&c](const std::string& v) { c.terrain = v; }, [&c] { return c.terrain; },
-      "training terrain: a flat column and the class's column (mixed: all classes)");
-  s.add_choice(
-      "backend", {"reference", "mujoco"}, [&c](const std::string& v) { c.backend = v; },
-      [&c] { return c.backend; }, "the simulator");
+  add_choice(s, "terrain", {"stairs", "gap", "stones", "mixed"}, c.terrain,
+             "training terrain: a flat column and the class's column (mixed: all classes)");
+  add_choice(s, "backend", {"reference", "mujoco"}, c.backend,
+             "the simulator (mujoco: in programs built with MuJoCo)");
   s.add("model", c.model, "the G1 12-DoF MJCF file");
   s.add("motion", c.motion, "AMP motion clip (wmloco-motion v1 CSV); empty: procedural walk");
   s.add("seed", a.seed, "seed of the agent, the trainer and (via env.seed) the envs");
@@ -144,6 +147,18 @@ inline void resolve_terrain(RunConfig& c) {
   cur.max_init_level = std::min(cur.max_init_level, cur.num_levels - 1);
 }
 
+/// The evaluation table's class of a run's training terrain (mixed: stairs).
+inline eval::TerrainClass eval_class(const std::string& terrain) {
+  if (terrain == "gap") return eval::TerrainClass::gap;
+  if (terrain == "stones") return eval::TerrainClass::stepping_stones;
+  return eval::TerrainClass::stairs;
+}
+
+/// The evaluation table's row of an agent.
+inline eval::Method eval_method(agent::Method m) {
+  return m == agent::Method::ppo ? eval::Method::ppo : eval::Method::wm_loco;
+}
+
 /// The terrain generator's class of an evaluation table's terrain.
 inline terrain::TerrainClass env_class(eval::TerrainClass t) {
   switch (t) {
@@ -168,72 +183,82 @@ inline const sim::G1& load_robot(const std::string& path) {
   return *robot;
 }
 
-/// The reference stepper and the task over it, for `cfg.env`.
-struct ReferenceRig {
-  sim::ReferenceSim sim;
-  env::LocomotionTask<sim::ReferenceSim, float> task;
-  ReferenceRig(const RunConfig& c, const env::Config& e)
-      : sim(load_robot(c.model),
-            sim::ReferenceSimConfig{e.num_envs, 4, c.sim_threads > 0 ? c.sim_threads : e.threads}),
-        task(e, sim) {}
+/// Physics threads: env.sim_threads, or the envs' worker threads when it is 0.
+inline int sim_threads(const RunConfig& c, const env::Config& e) {
+  return c.sim_threads > 0 ? c.sim_threads : e.threads;
+}
+
+/// The simulator of type `Sim` for the envs of `e`: the G1 of `c.model`, 4 physics steps of
+/// 5 ms per control step. One overload per backend; `Rig` picks it by the tag.
+inline sim::ReferenceSim make_sim(std::type_identity<sim::ReferenceSim>, const RunConfig& c,
+                                  const env::Config& e) {
+  return sim::ReferenceSim(load_robot(c.model),
+                           sim::ReferenceSimConfig{e.num_envs, 4, sim_threads(c, e)});
+}
+#ifdef WMLOCO_HAVE_MUJOCO
+inline mujoco_example::MujocoSim make_sim(std::type_identity<mujoco_example::MujocoSim>,
+                                          const RunConfig& c, const env::Config& e) {
+  mujoco_example::MujocoSimConfig m;
+  m.mjcf_path = c.model;
+  m.num_envs = e.num_envs;
+  m.decimation = 4;
+  m.threads = sim_threads(c, e);
+  return mujoco_example::MujocoSim(m);  // not movable: returned as a prvalue, built in place
+}
+#endif
+
+/// A simulator and the locomotion task over it, for the envs of `e`.
+template <class Sim>
+struct Rig {
+  Sim sim;
+  env::LocomotionTask<Sim, float> task;
+  Rig(const RunConfig& c, const env::Config& e)
+      : sim(make_sim(std::type_identity<Sim>{}, c, e)), task(e, sim) {}
 };
+using ReferenceRig = Rig<sim::ReferenceSim>;
+
+/// Calls `f(std::type_identity<Sim>{})` with the simulator `c.backend` names, so that one code
+/// path, templated on the simulator, serves every backend. MuJoCo is there only in programs
+/// built with it (examples/mujoco.cmake).
+template <class F>
+auto with_backend(const RunConfig& c, F&& f) {
+#ifdef WMLOCO_HAVE_MUJOCO
+  if (c.backend == "mujoco") return f(std::type_identity<mujoco_example::MujocoSim>{});
+#else
+  WMLOCO_REQUIRE(c.backend != "mujoco",
+                 "backend 'mujoco': built without MuJoCo; install libmujoco-dev and reconfigure");
+#endif
+  return f(std::type_identity<sim::ReferenceSim>{});
+}
+
+/// The model of a run: the architecture of `c.agent` with the input sizes of the env's `spec`,
+/// and the weights and normalisers of `checkpoint` (freshly initialised when it is empty). The
+/// trainer is only a vessel for the checkpoint's optimiser state, sized by the training envs.
+inline agent::Model<float> run_model(const RunConfig& c, const env::ObservationSpec& spec,
+                                     const std::string& checkpoint) {
+  auto a = c.agent;
+  a.inputs = train::agent_inputs(spec, c.agent.inputs);
+  auto model = agent::make_model<float>(a);
+  if (!checkpoint.empty()) {
+    auto trainer = agent::make_trainer(model, c.env.num_envs);
+    agent::load_checkpoint(checkpoint, model, trainer);
+  }
+  return model;
+}
+
+/// Saves a freshly initialised model of `c` as `checkpoint`: --smoke runs go through the
+/// checkpoint's save/load path without training.
+inline void save_fresh_checkpoint(const RunConfig& c, const env::ObservationSpec& spec,
+                                  const std::string& checkpoint) {
+  auto model = run_model(c, spec, "");
+  auto trainer = agent::make_trainer(model, c.env.num_envs);
+  agent::save_checkpoint(checkpoint, model, trainer);
+}
 
 /// The AMP prior's motion library.
 inline amp::MotionLibrary load_motion(const RunConfig& c) {
   return amp::make_library(
       {c.motion.empty() ? amp::make_walking_clip() : amp::load_motion_csv(c.motion)});
-}
-
-/// The command line shared by the examples: --config FILE, --set key=value, --help, and the
-/// program's own flags (name → setting key), applied in order. Returns false for --help.
-inline bool parse_command_line(int argc, char** argv, train::Settings& s,
-                               const std::vector<std::pair<std::string, std::string>>& flags,
-                               std::vector<std::string>& switches,
-                               const std::vector<std::string>& known_switches, const char* usage) {
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    auto value = [&]() -> std::string {
-      WMLOCO_REQUIRE(i + 1 < argc, "option ", arg, " needs a value");
-      return argv[++i];
-    };
-    if (arg == "--help" || arg == "-h") {
-      std::cout << usage << "\nsettings (--set key=value or key = value lines in --config):\n"
-                << s.help();
-      return false;
-    }
-    if (arg == "--config") {
-      s.load_file(value());
-      continue;
-    }
-    if (arg == "--set") {
-      s.apply(value());
-      continue;
-    }
-    bool matched = false;
-    for (const auto& [flag, key] : flags)
-      if (arg == flag) {
-        s.set(key, value());
-        matched = true;
-      }
-    for (const auto& sw : known_switches)
-      if (arg == sw) {
-        switches.push_back(sw);
-        matched = true;
-      }
-    if (!matched) {
-      std::string valid = "--help --config FILE --set KEY=VALUE";
-      for (const auto& [flag, key] : flags) valid += " " + flag + " <" + key + ">";
-      for (const auto& sw : known_switches) valid += " " + sw;
-      WMLOCO_REQUIRE(false, "unknown option '", arg, "'; valid options: ", valid);
-    }
-  }
-  return true;
-}
-
-inline bool has(const std::vector<std::string>& switches, const std::string& s) {
-  for (const auto& x : switches)
-    if (x == s) return true;
-  return false;
 }
 
 }  // namespace wmloco::examples
