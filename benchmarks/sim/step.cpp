@@ -3,6 +3,7 @@
 // 12-DoF model (feet-only contact, dt 0.005, PD at the physics rate with the same gains), on
 // flat ground and on a 33-box stairs scene; and ReferenceSim's N-env scaling on 2 threads.
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -203,10 +204,19 @@ void scaling(Index envs) {
       targets.col(e) = g.default_pose;
       ids.push_back(e);
     }
-    s.reset(ids, pose, joints);
-    for (int i = 0; i < 50; ++i) s.step(targets);
-    const double t = bench::seconds_per_call([&] { s.step(targets); }, 5, 0.1);
-    return double(envs) * s.decimation() / t;  // physics steps per second over all envs
+    // the same trajectory on every thread count (the stepper is bit-identical across them):
+    // from a reset, 50 settling steps, then 100 timed ones; the median of 3 repetitions
+    std::vector<double> runs;
+    for (int r = 0; r < 3; ++r) {
+      s.reset(ids, pose, joints);
+      for (int i = 0; i < 50; ++i) s.step(targets);
+      const auto t0 = std::chrono::steady_clock::now();
+      for (int i = 0; i < 100; ++i) s.step(targets);
+      runs.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() /
+                     100);
+    }
+    std::sort(runs.begin(), runs.end());
+    return double(envs) * s.decimation() / runs[1];  // physics steps per second over all envs
   };
   const double one = rate(1), two = rate(2);
   bench::report("sim_step", "ReferenceSim " + std::to_string(envs) + " envs, 2 threads vs 1",

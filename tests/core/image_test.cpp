@@ -40,7 +40,113 @@ struct Decoded {
   Bytes pixels;  // unfiltered, row-major
 };
 
-// a PNG reader for what the writer may emit: chunk CRCs verified, stored deflate blocks only,
+// an inflater for stored (BTYPE 00) and fixed-Huffman (BTYPE 01) deflate blocks, decoding the
+// fixed code by its canonical construction (RFC 1951 §3.2.2) rather than the encoder's table;
+// dynamic blocks fail a REQUIRE. `pos` is the zlib stream's start, left after the last block.
+struct BitReader {
+  const Bytes& in;
+  std::size_t byte;
+  int bit = 0;
+  unsigned get(int n) {  // n bits, LSB first
+    unsigned v = 0;
+    for (int i = 0; i < n; ++i) {
+      REQUIRE(byte < in.size());
+      v |= unsigned((in[byte] >> bit) & 1) << i;
+      if (++bit == 8) {
+        bit = 0;
+        ++byte;
+      }
+    }
+    return v;
+  }
+};
+
+Bytes inflate(const Bytes& z, std::size_t& pos) {
+  // fixed code lengths → canonical codes: (length, code) → symbol
+  std::vector<int> lit_len(288);
+  for (int i = 0; i < 288; ++i) lit_len[std::size_t(i)] = i < 144 ? 8 : i < 256 ? 9 : i < 280 ? 7 : 8;
+  auto canonical = [](const std::vector<int>& lengths) {
+    std::vector<std::vector<int>> by_length(16);
+    int code = 0;
+    std::vector<int> first(16, 0);  // the first code of each length
+    for (int len = 1; len < 16; ++len) {
+      code = (code + int(by_length[std::size_t(len - 1)].size())) << 1;
+      for (std::size_t s = 0; s < lengths.size(); ++s)
+        if (lengths[s] == len) by_length[std::size_t(len)].push_back(int(s));
+      first[std::size_t(len)] = code;
+    }
+    return std::make_pair(first, by_length);
+  };
+  const auto [lit_first, lit_syms] = canonical(lit_len);
+  const auto [dist_first, dist_syms] = canonical(std::vector<int>(30, 5));
+  auto decode_symbol = [](BitReader& r, const std::vector<int>& first,
+                          const std::vector<std::vector<int>>& syms) {
+    int code = 0;
+    for (int len = 1; len < 16; ++len) {
+      code = (code << 1) | int(r.get(1));  // Huffman codes arrive MSB first
+      const int index = code - first[std::size_t(len)];
+      if (index >= 0 && index < int(syms[std::size_t(len)].size()))
+        return syms[std::size_t(len)][std::size_t(index)];
+    }
+    FAIL("invalid Huffman code");
+    return -1;
+  };
+  REQUIRE(z.size() >= pos + 6);
+  CHECK((z[pos] & 0x0F) == 8);
+  CHECK(((z[pos] << 8) | z[pos + 1]) % 31 == 0);
+  CHECK((z[pos + 1] & 0x20) == 0);
+  BitReader r{z, pos + 2};
+  Bytes out;
+  bool final_block = false;
+  while (!final_block) {
+    final_block = r.get(1);
+    const unsigned type = r.get(2);
+    if (type == 0) {
+      if (r.bit) {
+        r.bit = 0;
+        ++r.byte;
+      }
+      REQUIRE(r.byte + 4 <= z.size());
+      const unsigned len = z[r.byte] | (z[r.byte + 1] << 8);
+      const unsigned nlen = z[r.byte + 2] | (z[r.byte + 3] << 8);
+      REQUIRE((len ^ 0xFFFFu) == nlen);
+      r.byte += 4;
+      REQUIRE(r.byte + len <= z.size());
+      out.insert(out.end(), z.begin() + long(r.byte), z.begin() + long(r.byte + len));
+      r.byte += len;
+      continue;
+    }
+    REQUIRE(type == 1);
+    while (true) {
+      const int sym = decode_symbol(r, lit_first, lit_syms);
+      if (sym < 256) {
+        out.push_back(std::uint8_t(sym));
+        continue;
+      }
+      if (sym == 256) break;
+      // lengths and distances from their defining rules: extra bits grow every 4 codes
+      const int lc = sym - 257;
+      REQUIRE(lc < 29);
+      int length = 3;
+      for (int c = 0; c < lc; ++c) length += 1 << (c < 8 ? 0 : (c - 4) / 4);
+      const int lextra = lc < 8 || lc == 28 ? 0 : (lc - 4) / 4;
+      if (lc == 28) length = 258;
+      length += int(r.get(lextra));
+      const int dc = decode_symbol(r, dist_first, dist_syms);
+      REQUIRE(dc < 30);
+      int distance = 1;
+      for (int c = 0; c < dc; ++c) distance += 1 << (c < 4 ? 0 : (c - 2) / 2);
+      distance += int(r.get(dc < 4 ? 0 : (dc - 2) / 2));
+      REQUIRE(distance <= int(out.size()));
+      for (int k = 0; k < length; ++k) out.push_back(out[out.size() - std::size_t(distance)]);
+    }
+  }
+  if (r.bit) ++r.byte;
+  pos = r.byte;
+  return out;
+}
+
+// a PNG reader for what the writer may emit: chunk CRCs verified, deflate through `inflate`,
 // filter type 0 only; anything else fails a REQUIRE
 Decoded decode(const Bytes& png) {
   const Bytes signature = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
@@ -78,26 +184,8 @@ Decoded decode(const Bytes& png) {
   REQUIRE(ended);
   REQUIRE(order.front() == "IHDR");
   REQUIRE(order.back() == "IEND");
-  // zlib header: deflate, a multiple of 31, no preset dictionary
-  REQUIRE(idat.size() >= 6);
-  CHECK((idat[0] & 0x0F) == 8);
-  CHECK(((idat[0] << 8) | idat[1]) % 31 == 0);
-  CHECK((idat[1] & 0x20) == 0);
-  Bytes raw;
-  std::size_t p = 2;
-  bool final_block = false;
-  while (!final_block) {
-    REQUIRE(p + 5 <= idat.size());
-    final_block = idat[p] & 1;
-    REQUIRE(((idat[p] >> 1) & 3) == 0);  // stored
-    const unsigned len = idat[p + 1] | (idat[p + 2] << 8);
-    const unsigned nlen = idat[p + 3] | (idat[p + 4] << 8);
-    REQUIRE((len ^ 0xFFFFu) == nlen);
-    p += 5;
-    REQUIRE(p + len <= idat.size());
-    raw.insert(raw.end(), idat.begin() + long(p), idat.begin() + long(p + len));
-    p += len;
-  }
+  std::size_t p = 0;
+  const Bytes raw = inflate(idat, p);
   REQUIRE(p + 4 == idat.size());
   // Adler-32 from its definition, independently of the writer's
   std::uint64_t a = 1, b = 0;
@@ -150,15 +238,31 @@ TEST_CASE("a gray PNG decodes back to its pixels", "[core][image]") {
   CHECK(d.pixels == im.pixels);
 }
 
-TEST_CASE("an RGB PNG larger than one stored block decodes back to its pixels", "[core][image]") {
-  // 200 × 120 × 3 + 120 filter bytes = 72120 bytes of scanlines: two stored blocks
+TEST_CASE("an RGB PNG beyond the 32 KiB window decodes back to its pixels", "[core][image]") {
+  // 200 × 120 × 3 + 120 filter bytes = 72120 bytes of scanlines: matches must stay in the
+  // window; a noisy half (few matches) and a flat half (long runs, 258-byte matches)
   Image im = Image::blank(200, 120, 3);
-  for (std::size_t i = 0; i < im.pixels.size(); ++i) im.pixels[i] = std::uint8_t(i * 31 % 251);
-  const Decoded d = decode(core::encode_png(im));
+  std::uint32_t state = 12345;
+  for (std::size_t i = 0; i < im.pixels.size(); ++i) {
+    state = state * 1103515245u + 12345u;
+    im.pixels[i] = i < im.pixels.size() / 2 ? std::uint8_t(state >> 24) : std::uint8_t(i / 997);
+  }
+  const Bytes png = core::encode_png(im);
+  const Decoded d = decode(png);
   CHECK(d.width == 200);
   CHECK(d.height == 120);
   CHECK(d.colour_type == 2);
   CHECK(d.pixels == im.pixels);
+  // the flat half compresses: well under the raw size
+  CHECK(png.size() < im.pixels.size() * 3 / 4);
+}
+
+TEST_CASE("a flat plot-like image compresses at least 20x", "[core][image]") {
+  Image im = Image::filled(640, 360, Rgb{255, 255, 255});
+  for (int x = 0; x < 640; ++x) core::draw_line(im, x, 180, x, 180 + (x % 50), Rgb{31, 119, 180});
+  const Bytes png = core::encode_png(im);
+  CHECK(decode(png).pixels == im.pixels);
+  CHECK(png.size() * 20 < im.pixels.size());
 }
 
 TEST_CASE("write_png writes the encoded bytes to a file", "[core][image]") {

@@ -3,9 +3,9 @@
 /// depth images, top-down terrain views, learning curves, galleries.
 ///
 /// The encoder writes 8-bit grayscale (colour type 0) or RGB (colour type 2), one IDAT chunk
-/// holding a zlib stream of "stored" (uncompressed) deflate blocks, filter type 0 on every
-/// scanline. Files are therefore about as large as the raw pixels, which is fine for the small
-/// images this library makes. Also here: a colormap for scalar fields, nearest-neighbour
+/// holding a zlib stream of one fixed-Huffman deflate block with LZ77 matches, filter type 0 on
+/// every scanline: a small, dependency-free compressor that shrinks the flat-colour plots and
+/// views this library makes 10–100×. Also here: a colormap for scalar fields, nearest-neighbour
 /// upscaling, and a line / dot rasteriser for plots and top views.
 
 #include <algorithm>
@@ -122,26 +122,114 @@ inline std::uint32_t adler32(const std::uint8_t* data, std::size_t n, std::uint3
   return (b << 16) | a;
 }
 
-/// The zlib stream (RFC 1950) of `data` made of stored deflate blocks (RFC 1951 BTYPE 00,
-/// ≤ 65535 bytes each): no compression, exact and fast.
-inline std::vector<std::uint8_t> zlib_stored(const std::vector<std::uint8_t>& data) {
-  std::vector<std::uint8_t> out;
-  out.reserve(data.size() + data.size() / 65535 * 5 + 16);
-  out.push_back(0x78);  // CM = 8 (deflate), CINFO = 7 (32 KiB window)
-  out.push_back(0x01);  // FLEVEL = 0, no dictionary; 0x7801 is a multiple of 31
-  std::size_t pos = 0;
-  do {
-    const std::size_t len = std::min<std::size_t>(data.size() - pos, 65535);
-    const bool last = pos + len == data.size();
-    out.push_back(last ? 1 : 0);  // BFINAL, BTYPE = 00
-    const auto l = static_cast<std::uint16_t>(len);
-    const auto nl = static_cast<std::uint16_t>(~l);
-    out.insert(out.end(), {static_cast<std::uint8_t>(l), static_cast<std::uint8_t>(l >> 8),
-                           static_cast<std::uint8_t>(nl), static_cast<std::uint8_t>(nl >> 8)});
-    out.insert(out.end(), data.begin() + static_cast<std::ptrdiff_t>(pos),
-               data.begin() + static_cast<std::ptrdiff_t>(pos + len));
-    pos += len;
-  } while (pos < data.size());
+namespace detail {
+
+/// Deflate's bit order (RFC 1951 §3.1.1): values LSB first, Huffman codes MSB first.
+struct BitWriter {
+  std::vector<std::uint8_t>& out;
+  std::uint32_t acc = 0;
+  int bits = 0;
+  void put(std::uint32_t value, int n) {
+    acc |= value << bits;
+    bits += n;
+    for (; bits >= 8; bits -= 8, acc >>= 8) out.push_back(static_cast<std::uint8_t>(acc));
+  }
+  void put_code(std::uint32_t code, int n) {
+    std::uint32_t reversed = 0;
+    for (int i = 0; i < n; ++i) reversed |= ((code >> i) & 1u) << (n - 1 - i);
+    put(reversed, n);
+  }
+  void flush() {
+    if (bits > 0) out.push_back(static_cast<std::uint8_t>(acc));
+    acc = 0;
+    bits = 0;
+  }
+};
+
+// the fixed literal/length code (RFC 1951 §3.2.6)
+inline void put_fixed_symbol(BitWriter& w, int symbol) {
+  if (symbol < 144) return w.put_code(0x30 + symbol, 8);
+  if (symbol < 256) return w.put_code(0x190 + symbol - 144, 9);
+  if (symbol < 280) return w.put_code(symbol - 256, 7);
+  w.put_code(0xC0 + symbol - 280, 8);
+}
+
+inline void put_fixed_match(BitWriter& w, int length, int distance) {
+  static constexpr int length_base[29] = {3,  4,  5,  6,  7,  8,  9,  10, 11,  13,
+                                          15, 17, 19, 23, 27, 31, 35, 43, 51,  59,
+                                          67, 83, 99, 115, 131, 163, 195, 227, 258};
+  static constexpr int length_extra[29] = {0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2,
+                                           2, 3, 3, 3, 3, 4, 4, 4, 4, 5, 5, 5, 5, 0};
+  static constexpr int distance_base[30] = {1,    2,    3,    4,    5,    7,     9,     13,
+                                            17,   25,   33,   49,   65,   97,    129,   193,
+                                            257,  385,  513,  769,  1025, 1537,  2049,  3073,
+                                            4097, 6145, 8193, 12289, 16385, 24577};
+  int c = 28;
+  while (length_base[c] > length) --c;
+  put_fixed_symbol(w, 257 + c);
+  w.put(static_cast<std::uint32_t>(length - length_base[c]), length_extra[c]);
+  int d = 29;
+  while (distance_base[d] > distance) --d;
+  w.put_code(static_cast<std::uint32_t>(d), 5);
+  w.put(static_cast<std::uint32_t>(distance - distance_base[d]), d < 4 ? 0 : d / 2 - 1);
+}
+
+}  // namespace detail
+
+/// The zlib stream (RFC 1950) of `data`: one deflate block with the fixed Huffman code (RFC 1951
+/// BTYPE 01) and greedy LZ77 matches (3-byte hash chains, 32 KiB window, 32 candidates). Plots
+/// and terrain views are mostly flat colour, which this shrinks 10–100×; no dependency.
+inline std::vector<std::uint8_t> zlib_compress(const std::vector<std::uint8_t>& data) {
+  constexpr int window = 1 << 15, min_match = 3, max_match = 258, max_candidates = 32;
+  constexpr int hash_bits = 15;
+  std::vector<std::uint8_t> out{0x78, 0x01};  // deflate, 32 KiB window; 0x7801 % 31 == 0
+  detail::BitWriter w{out};
+  w.put(1, 1);  // BFINAL
+  w.put(1, 2);  // BTYPE = 01, fixed Huffman
+  const int n = static_cast<int>(data.size());
+  std::vector<int> head(1 << hash_bits, -1), prev(window, -1);
+  auto hash = [&](int i) {
+    const std::uint32_t v = std::uint32_t(data[std::size_t(i)]) << 16 |
+                            std::uint32_t(data[std::size_t(i) + 1]) << 8 | data[std::size_t(i) + 2];
+    return static_cast<int>((v * 2654435761u) >> (32 - hash_bits));
+  };
+  auto insert = [&](int i) {
+    if (i + min_match > n) return;
+    const int h = hash(i);
+    prev[static_cast<std::size_t>(i & (window - 1))] = head[static_cast<std::size_t>(h)];
+    head[static_cast<std::size_t>(h)] = i;
+  };
+  for (int i = 0; i < n;) {
+    int best = 0, best_distance = 0;
+    if (i + min_match <= n) {
+      const int limit = std::min(max_match, n - i);
+      int candidate = head[static_cast<std::size_t>(hash(i))];
+      for (int k = 0; k < max_candidates && candidate >= 0 && i - candidate <= window - 1; ++k) {
+        int len = 0;
+        while (len < limit && data[std::size_t(candidate + len)] == data[std::size_t(i + len)])
+          ++len;
+        if (len > best) {
+          best = len;
+          best_distance = i - candidate;
+          if (len == limit) break;
+        }
+        const int older = prev[static_cast<std::size_t>(candidate & (window - 1))];
+        if (older >= candidate) break;  // the slot was reused by a newer position
+        candidate = older;
+      }
+    }
+    if (best >= min_match) {
+      detail::put_fixed_match(w, best, best_distance);
+      for (int k = 0; k < best; ++k) insert(i + k);
+      i += best;
+    } else {
+      detail::put_fixed_symbol(w, data[static_cast<std::size_t>(i)]);
+      insert(i);
+      ++i;
+    }
+  }
+  detail::put_fixed_symbol(w, 256);  // end of block
+  w.flush();
   detail::put_be32(out, adler32(data.data(), data.size()));
   return out;
 }
@@ -177,7 +265,7 @@ inline std::vector<std::uint8_t> encode_png(const Image& image) {
   // bit depth 8, colour type 0 (gray) or 2 (RGB), deflate, adaptive filtering, no interlace
   ihdr.insert(ihdr.end(), {8, static_cast<std::uint8_t>(image.channels == 3 ? 2 : 0), 0, 0, 0});
   chunk("IHDR", ihdr);
-  chunk("IDAT", zlib_stored(raw));
+  chunk("IDAT", zlib_compress(raw));
   chunk("IEND", {});
   return out;
 }

@@ -3,10 +3,13 @@
 /// CSV row.
 
 #include <cstdio>
+#include <cstdlib>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include <wmloco/agent/update.hpp>
+#include <wmloco/core/file.hpp>
 
 namespace wmloco::train {
 
@@ -124,6 +127,56 @@ inline std::string csv_row(const IterationLog& l) {
     r += b;
   }
   return r + "\n";
+}
+
+/// A numeric CSV file read back (e.g. a run's log.csv): the header and one column per field.
+struct CsvTable {
+  std::vector<std::string> header;
+  std::vector<std::vector<double>> columns;
+
+  /// The column named `name`; throws naming the file's columns when it has none.
+  const std::vector<double>& column(const std::string& name) const {
+    for (std::size_t i = 0; i < header.size(); ++i)
+      if (header[i] == name) return columns[i];
+    std::string known;
+    for (const auto& h : header) known += (known.empty() ? "" : ", ") + h;
+    WMLOCO_REQUIRE(false, "no column '", name, "' (columns: ", known, ")");
+    return columns.front();  // not reached
+  }
+};
+
+/// Reads a CSV of numbers with a header line; a malformed cell names its line and column.
+inline CsvTable read_csv(const std::string& path) {
+  std::istringstream in(core::read_file(path, "CSV file"));
+  CsvTable t;
+  std::string line;
+  auto split = [](const std::string& l) {
+    std::vector<std::string> cells;
+    std::size_t start = 0;
+    for (std::size_t i = 0; i <= l.size(); ++i)
+      if (i == l.size() || l[i] == ',') {
+        cells.push_back(l.substr(start, i - start));
+        start = i + 1;
+      }
+    return cells;
+  };
+  WMLOCO_REQUIRE(std::getline(in, line), "CSV file '", path, "' is empty");
+  t.header = split(line);
+  t.columns.resize(t.header.size());
+  for (int number = 2; std::getline(in, line); ++number) {
+    if (line.empty()) continue;
+    const auto cells = split(line);
+    WMLOCO_REQUIRE(cells.size() == t.header.size(), path, ":", number, ": ", cells.size(),
+                   " cells, the header has ", t.header.size());
+    for (std::size_t c = 0; c < cells.size(); ++c) {
+      char* end = nullptr;
+      const double v = std::strtod(cells[c].c_str(), &end);
+      WMLOCO_REQUIRE(!cells[c].empty() && end == cells[c].c_str() + cells[c].size(), path, ":",
+                     number, ": column '", t.header[c], "' is not a number: '", cells[c], "'");
+      t.columns[c].push_back(v);
+    }
+  }
+  return t;
 }
 
 }  // namespace wmloco::train

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -70,27 +71,38 @@ inline std::string format_tick(double v) {
   return b;
 }
 
-/// A line chart of y over x with the title, the axis range and the last value written on it.
-/// Non-finite points are skipped. \return the image (write it with core::write_png)
-inline core::Image line_chart(const std::string& title, const std::vector<double>& x,
-                              const std::vector<double>& y, int width = 640, int height = 360) {
+/// One line of a chart: y over x, and its legend label.
+struct Series {
+  std::string label;
+  std::vector<double> x, y;
+};
+
+/// A line chart of several series with the title, the axis range, and each series' label and
+/// last value in its colour (top right). Non-finite points are skipped.
+/// \return the image (write it with core::write_png)
+inline core::Image line_chart(const std::string& title, const std::vector<Series>& series,
+                              int width = 640, int height = 360) {
+  static constexpr core::Rgb palette[] = {
+      {31, 119, 180}, {214, 39, 40}, {44, 160, 44}, {148, 103, 189}, {255, 127, 14}};
   auto img = core::Image::filled(width, height, core::Rgb{255, 255, 255});
   const int left = 90, right = width - 20, top = 40, bottom = height - 40;
-  const core::Rgb axis{60, 60, 60}, line{31, 119, 180}, text{20, 20, 20};
+  const core::Rgb axis{60, 60, 60}, text{20, 20, 20};
   draw_text(img, left, 12, title, text, 3);
   double x0 = 0, x1 = 1, y0 = 0, y1 = 1;
   bool any = false;
-  for (std::size_t i = 0; i < x.size() && i < y.size(); ++i) {
-    if (!std::isfinite(x[i]) || !std::isfinite(y[i])) continue;
-    if (!any) {
-      x0 = x1 = x[i];
-      y0 = y1 = y[i];
-      any = true;
+  for (const auto& s : series) {
+    for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
+      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
+      if (!any) {
+        x0 = x1 = s.x[i];
+        y0 = y1 = s.y[i];
+        any = true;
+      }
+      x0 = std::min(x0, s.x[i]);
+      x1 = std::max(x1, s.x[i]);
+      y0 = std::min(y0, s.y[i]);
+      y1 = std::max(y1, s.y[i]);
     }
-    x0 = std::min(x0, x[i]);
-    x1 = std::max(x1, x[i]);
-    y0 = std::min(y0, y[i]);
-    y1 = std::max(y1, y[i]);
   }
   if (x1 == x0) x1 = x0 + 1;
   if (y1 == y0) {
@@ -110,18 +122,32 @@ inline core::Image line_chart(const std::string& title, const std::vector<double
   auto py = [&](double v) {
     return bottom - int(std::lround((v - y0) / (y1 - y0) * (bottom - top)));
   };
-  int lx = -1, ly = -1;
-  double last = 0;
-  for (std::size_t i = 0; i < x.size() && i < y.size(); ++i) {
-    if (!std::isfinite(x[i]) || !std::isfinite(y[i])) continue;
-    const int cx = px(x[i]), cy = py(y[i]);
-    if (lx >= 0) core::draw_line(img, lx, ly, cx, cy, line);
-    lx = cx;
-    ly = cy;
-    last = y[i];
+  for (std::size_t k = 0; k < series.size(); ++k) {
+    const auto& s = series[k];
+    const core::Rgb colour = palette[k % std::size(palette)];
+    int lx = -1, ly = -1;
+    double last = 0;
+    bool drawn = false;
+    for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
+      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
+      const int cx = px(s.x[i]), cy = py(s.y[i]);
+      if (lx >= 0) core::draw_line(img, lx, ly, cx, cy, colour);
+      lx = cx;
+      ly = cy;
+      last = s.y[i];
+      drawn = true;
+    }
+    if (!drawn) continue;
+    const std::string legend = (s.label.empty() ? "" : s.label + " ") + "LAST " + format_tick(last);
+    draw_text(img, right - 8 * int(legend.size()), top + 4 + 14 * int(k), legend, colour);
   }
-  if (any) draw_text(img, right - 150, top + 4, "LAST " + format_tick(last), line);
   return img;
+}
+
+/// A line chart of one series (see above).
+inline core::Image line_chart(const std::string& title, const std::vector<double>& x,
+                              const std::vector<double>& y, int width = 640, int height = 360) {
+  return line_chart(title, std::vector<Series>{{"", x, y}}, width, height);
 }
 
 }  // namespace wmloco::train
