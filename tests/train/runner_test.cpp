@@ -149,7 +149,8 @@ TEST_CASE("a resumed run continues exactly: 4 iterations = 2 + resume + 2", "[tr
   const auto a_cfg = small_agent(agent::Method::wmloco);
   PlaneEnv straight_env(16);
   train::Runner straight(cfg, a_cfg, straight_env, plane_library());
-  straight.run([](const train::IterationLog&) {});
+  std::vector<std::int64_t> straight_steps, resumed_steps;
+  straight.run([&](const train::IterationLog& l) { straight_steps.push_back(l.env_steps); });
   // the same run stopped at iteration 2 (its checkpoint) and resumed in a new process
   auto half = cfg;
   half.iterations = 2;
@@ -163,8 +164,11 @@ TEST_CASE("a resumed run continues exactly: 4 iterations = 2 + resume + 2", "[tr
   train::Runner resumed(rest, a_cfg, resumed_env, plane_library());
   resumed.load(half.run_dir + "/checkpoint");
   CHECK(resumed.iteration() == 2);
-  resumed.run([](const train::IterationLog&) {});
+  resumed.run([&](const train::IterationLog& l) { resumed_steps.push_back(l.env_steps); });
   CHECK(resumed.iteration() == 4);
+  // the step count continues too
+  REQUIRE(resumed_steps.size() == 2);
+  CHECK(resumed_steps == std::vector<std::int64_t>(straight_steps.begin() + 2, straight_steps.end()));
   CHECK(resumed.model().arena.values() == straight.model().arena.values());
   CHECK(resumed.model().amp_arena.values() == straight.model().amp_arena.values());
   std::filesystem::remove_all(dir);

@@ -98,6 +98,7 @@ class Runner {
   }
   void load(const std::string& dir) {
     agent::load_checkpoint(dir, model_, trainer_);
+    env_steps_ = trainer_.iteration * steps_per_iteration();
     if constexpr (CheckpointableEnv<E>) {
       env_.load_state(dir, obs_);
     } else {

@@ -179,7 +179,10 @@ class Settings {
   static std::string show(const T& v) {
     if constexpr (is_vector<T>::value) {
       std::string out;
-      for (std::size_t i = 0; i < v.size(); ++i) out += (i ? "," : "") + show(v[i]);
+      for (std::size_t i = 0; i < v.size(); ++i) {
+        if (i > 0) out += ',';
+        out += show(v[i]);
+      }
       return out;
     } else if constexpr (std::is_same_v<T, std::string>) {
       return v;
