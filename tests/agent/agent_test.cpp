@@ -62,15 +62,20 @@ struct FakeObs {
   }
 };
 
-// collects a full rollout of random observations with an episode end at step 1 for env 0
+// (step, env) pairs: the env's episode ends at that step of the rollout
+using Ends = std::vector<std::pair<Index, Index>>;
+
+// collects a full rollout of random observations with episode ends (default: env 0 at step 1)
 template <class M, class T>
-void collect(M& model, T& trainer, agent::Rollout<float>& r, Index n, core::Rng& rng) {
+void collect(M& model, T& trainer, agent::Rollout<float>& r, Index n, core::Rng& rng,
+             const Ends& ends = {{1, 0}}) {
   MatX<float> actions(model.cfg.inputs.action, n);
   for (Index t = 0; t < r.storage.steps; ++t) {
     FakeObs o(model.cfg, n, rng);
     agent::act(model, trainer, r, t, o.view(), actions);
     std::vector<std::uint8_t> term(static_cast<std::size_t>(n), 0), trunc = term;
-    if (t == 1) term[0] = 1;
+    for (const auto& [step, env] : ends)
+      if (step == t) (env % 2 == 0 ? term : trunc)[static_cast<std::size_t>(env)] = 1;
     MatX<float> reward(1, n);
     rng.fill_normal(reward);
     agent::record(model, trainer, r, t, o.frame, o.amp, reward, term, trunc);
@@ -84,6 +89,7 @@ agent::Batch<float> whole_rollout(const agent::Rollout<float>& r) {
   agent::Batch<float> b;
   b.steps = st.steps;
   b.envs = st.envs;
+  b.phase = r.phase;
   b.proprio = st.observations[agent::g_proprio];
   b.proprio_frame = st.observations[agent::g_proprio_frame];
   b.depth = st.observations[agent::g_depth];
@@ -92,6 +98,7 @@ agent::Batch<float> whole_rollout(const agent::Rollout<float>& r) {
   b.prev_actions = st.observations[agent::g_prev_action];
   b.wm_noise = st.observations[agent::g_wm_noise];
   b.wm_reward = st.observations[agent::g_wm_reward];
+  b.wm_starts = st.observations[agent::g_wm_start];
   b.actions = st.actions;
   b.starts.resize(1, st.steps * st.envs);
   for (Index t = 0; t < st.steps; ++t)
@@ -283,4 +290,182 @@ TEST_CASE("a checkpoint restores the exact training state; another architecture 
   CHECK_THROWS_AS(agent::load_checkpoint(dir.string(), w, tw), Error);
   CHECK(w.arena.values() == before);  // nothing half-loaded
   std::filesystem::remove_all(dir);
+}
+
+// ---- the slower world model (rssm.interval > 1, WMP's reading) ----------------------------------
+
+namespace {
+
+agent::Config slower(Index interval, Index steps) {
+  auto c = tiny(agent::Method::wmloco);
+  c.world_model.interval = interval;
+  c.ppo.steps_per_env = steps;
+  return c;
+}
+
+amp::MotionLibrary small_library() {
+  amp::MotionLibrary small;
+  small.state_size = 3;
+  small.fps = {50};
+  small.states = {amp::make_library({amp::make_walking_clip()}).states[0].topRows(3)};
+  return small;
+}
+
+}  // namespace
+
+TEST_CASE("interval 5: the tape replays collection across rollouts, with resets mid-interval",
+          "[agent][replay][interval]") {
+  // T 7 and 12 are no multiples of 5: the second and third rollouts start at phase 2 and 4;
+  // the ends fall before, on and after world-model steps, some twice within one interval
+  const std::vector<Ends> ends = {{{1, 0}, {3, 1}, {4, 2}},
+                                  {{0, 2}, {1, 1}, {2, 0}, {5, 3}, {6, 0}},
+                                  {{0, 1}, {2, 3}, {3, 3}, {4, 0}, {6, 2}}};
+  const auto library = small_library();
+  for (Index steps : {7, 12}) {
+    auto m = agent::make_model<float>(slower(5, steps));
+    const Index n = 4;
+    auto tr = agent::make_trainer(m, n);
+    auto r = agent::make_rollout(m, n);
+    core::Rng rng(31);
+    for (std::size_t i = 0; i < ends.size(); ++i) {
+      collect(m, tr, r, n, rng, ends[i]);
+      INFO("T " << steps << ", rollout " << i);
+      CHECK(r.phase == Index(i) * steps % 5);
+      CHECK(tr.actor.step == Index(i + 1) * steps);
+      ad::Tape<float> t;
+      const auto batch = whole_rollout(r);  // the tape views it: it must outlive the graph
+      const auto f = agent::forward(m, t, batch);
+      const MatX<float> mean = t.value(f.mean);
+      MatX<float> values(1, mean.cols());
+      for (Index k = 0; k < steps; ++k) values.middleCols(k * n, n) = r.storage.values.row(k);
+      // the same ops in another order: ~1e-8 apart (a stale h₀ after an update: ~1e-4)
+      CHECK((mean - r.storage.action_mean).cwiseAbs().maxCoeff() < 1e-6f);
+      CHECK((MatX<float>(t.value(f.value)) - values).cwiseAbs().maxCoeff() < 1e-6f);
+      CHECK(std::isfinite(t.scalar(f.world_model_loss)));
+      CHECK(t.scalar(f.world_model.depth) > 0);
+      // L_WM's targets are those of the world-model steps: another frame or reward off them
+      // changes nothing, on the first of them it does
+      const auto wm_loss = [&](Index step, float shift) {
+        auto other = batch;
+        other.proprio_frame.middleCols(step * n, n).array() += shift;
+        other.wm_reward.middleCols(step * n, n).array() += shift;
+        ad::Tape<float> t2;
+        const auto g = agent::forward(m, t2, other);
+        return std::pair{t2.scalar(g.world_model.proprio), t2.scalar(g.world_model.reward)};
+      };
+      const Index first_wm = (5 - r.phase) % 5;
+      const auto base = wm_loss(0, 0);
+      CHECK(wm_loss(first_wm + 1, 3) == base);
+      CHECK(wm_loss(first_wm, 3).first != base.first);
+      CHECK(wm_loss(first_wm, 3).second != base.second);
+      // the policy's loss reaches the transition through the stale features
+      m.arena.zero_grad();
+      t.backward(ad::sum(t, f.mean));
+      CHECK(m.arena.grad(m.arena.find("wm.gru.w")).norm() > 0);
+      // an update on it (the next rollout then collects with other weights)
+      const auto s = agent::update(m, tr, r, &library, 0.02);
+      CHECK(std::isfinite(s.wm_total));
+      CHECK(s.wm_kl >= 0);
+    }
+  }
+}
+
+TEST_CASE("interval 5 when deployed: the world model steps every 5th control step",
+          "[agent][interval]") {
+  auto m = agent::make_model<float>(slower(5, 12));
+  const Index n = 2, a = m.cfg.inputs.action;
+  auto s = agent::make_actor_state(m, n);
+  auto ws = agent::make_act_workspace(m, n);
+  MatX<float> mean(a, n), value(0, 0), noise;
+  core::Rng rng(41);
+  const VecX<float> h_init = m.arena.value(m.world_model.initial).col(0).array().tanh().matrix();
+  std::vector<MatX<float>> deter, taken;
+  for (Index k = 0; k < 12; ++k) {
+    if (k == 7) agent::reset(m, s, std::vector<Index>{1});  // env 1 restarts before step 7
+    FakeObs o(m.cfg, n, rng);
+    CHECK(agent::world_model_step(m, s) == (k % 5 == 0));
+    agent::policy_step(m, s, o.view(), noise, true, mean, value, ws);
+    s.prev_action = mean;
+    deter.push_back(s.world_model.deter);
+    taken.push_back(mean);
+    if (k == 10) {
+      // the action input of step 10: a_5 … a_9, with env 1's actions before its reset forgotten
+      for (Index i = 0; i < 5; ++i) {
+        CHECK(s.action_history.block(i * a, 0, a, 1) == taken[std::size_t(5 + i)].col(0));
+        if (i < 2)
+          CHECK(s.action_history.block(i * a, 1, a, 1).isZero());
+        else
+          CHECK(s.action_history.block(i * a, 1, a, 1) == taken[std::size_t(5 + i)].col(1));
+      }
+    }
+  }
+  CHECK(s.step == 12);
+  for (Index k = 1; k < 12; ++k) {
+    INFO("step " << k);
+    const auto& now = deter[std::size_t(k)];
+    const auto& before = deter[std::size_t(k - 1)];
+    if (k % 5 == 0) {
+      CHECK((now - before).cwiseAbs().maxCoeff() > 0);
+    } else {
+      CHECK(now.col(0) == before.col(0));
+      if (k >= 7 && k < 10) CHECK(now.col(1) == h_init);  // restarted: the initial state
+      if (k < 7 || k >= 10) CHECK(now.col(1) == before.col(1));
+    }
+  }
+}
+
+TEST_CASE("interval 5: a checkpoint restores the phase, the action history and pending starts",
+          "[agent][checkpoint][interval]") {
+  const auto dir = std::filesystem::temp_directory_path() / "wmloco_agent_interval_checkpoint";
+  std::filesystem::remove_all(dir);
+  const auto library = small_library();
+  const auto cfg = slower(5, 7);
+  auto run = [&](agent::Model<float>& m, agent::Trainer<float>& tr, std::uint64_t data_seed,
+                 const Ends& ends) {
+    core::Rng rng(data_seed);
+    auto r = agent::make_rollout(m, 4);
+    collect(m, tr, r, 4, rng, ends);
+    agent::update(m, tr, r, &library, 0.02);
+  };
+  // the first rollout ends with envs 1 and 2 restarted mid-interval (pending at the save)
+  const Ends first = {{1, 0}, {6, 1}, {5, 2}}, second = {{2, 3}};
+  auto a = agent::make_model<float>(cfg);
+  auto ta = agent::make_trainer(a, 4);
+  run(a, ta, 10, first);
+  run(a, ta, 11, second);
+  auto b = agent::make_model<float>(cfg);
+  auto tb = agent::make_trainer(b, 4);
+  run(b, tb, 10, first);
+  CHECK(tb.actor.wm_pending(0, 1) == 1);
+  CHECK(tb.actor.wm_pending(0, 2) == 1);
+  CHECK(tb.actor.wm_pending(0, 0) == 0);
+  agent::save_checkpoint(dir.string(), b, tb);
+  auto c = agent::make_model<float>(cfg);
+  auto tc = agent::make_trainer(c, 4);
+  agent::load_checkpoint(dir.string(), c, tc);
+  CHECK(tc.actor.step == 7);
+  CHECK(tc.actor.action_history == tb.actor.action_history);
+  CHECK(tc.actor.wm_pending == tb.actor.wm_pending);
+  run(c, tc, 11, second);
+  CHECK(c.arena.values() == a.arena.values());
+  CHECK(tc.actor.world_model.deter == ta.actor.world_model.deter);
+  CHECK(tc.rng.state() == ta.rng.state());
+  // an interval-1 model cannot load it (the world model's action input differs)
+  auto one = agent::make_model<float>(slower(1, 7));
+  auto t1 = agent::make_trainer(one, 4);
+  CHECK_THROWS_AS(agent::load_checkpoint(dir.string(), one, t1), Error);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("interval 5 needs a world-model step in every rollout", "[agent][errors][interval]") {
+  CHECK_THROWS_WITH(agent::make_model<float>(slower(5, 4)),
+                    Catch::Contains("rssm.interval (5) must not exceed ppo.steps_per_env (4)"));
+  CHECK_NOTHROW(agent::make_model<float>(slower(5, 5)));
+  auto bad = slower(1, 4);
+  bad.world_model.interval = 0;
+  CHECK_THROWS_WITH(agent::make_model<float>(bad), Catch::Contains("rssm.interval must be >= 1"));
+  // the baseline has no world model: the option does not concern it
+  auto ppo = slower(5, 4);
+  ppo.method = agent::Method::ppo;
+  CHECK_NOTHROW(agent::make_model<float>(ppo));
 }

@@ -7,7 +7,19 @@
 ///   WM-LOCO: (h_t, z_t) = RSSM posterior step on e_t = [e_p; e_d]; f_t = g(h_t)
 ///   x_t = [e_p; c_t; e_d; f_t]  (the baseline drops f_t)
 ///   μ_t = MoE_actor(x_t), a_t ~ N(μ_t, σ²), V_t = MoE_critic([x_t; privileged_t])
+///
+/// A slower world model (rssm.interval = I > 1, WMP's reading): the RSSM steps only on control
+/// steps k with k % I == 0, k counting the actor's steps since it was made (one phase shared by
+/// all envs), with the last I actions a_{k−I} … a_{k−1} (oldest first) as its action input.
+/// Between two world-model steps the policy sees f = g(h) of the latest one (stale by up to
+/// I − 1 steps). An env whose episode restarts gets its state reset to the learned initial one
+/// at once — so until the next world-model step its policy sees f = g(tanh(h₀)), not the old
+/// episode's features — and is marked: its next world-model step starts from the initial state
+/// with a zero action input (DreamerV3's is_first, accumulated over the interval). Collection
+/// and the tape forward compute the same numbers (tested with resets mid-interval). I = 1 is
+/// the paper's reading: the world model steps every control step with a_{k−1}.
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -46,10 +58,6 @@ Model<S> make_model(const Config& config) {
   Model<S> m;
   m.cfg = resolve(config);
   const auto& c = m.cfg;
-  WMLOCO_REQUIRE(!c.has_world_model() || c.world_model.interval == 1,
-                 "agent: rssm.interval > 1 (WMP's slower world model) is not supported by the "
-                 "agent yet, got ",
-                 c.world_model.interval);
   core::Rng rng(c.seed, 0xA6E17);
   m.proprio_encoder =
       nn::make_mlp(m.arena, "proprio_encoder",
@@ -69,13 +77,31 @@ Model<S> make_model(const Config& config) {
 
 // ---- training path (tape) -----------------------------------------------------------------
 
+/// The steps t ∈ [0, steps) of a sequence on which the world model steps, when its step 0 is
+/// the actor's step k₀ with k₀ % interval == phase: those with (phase + t) % interval == 0.
+inline std::vector<Index> world_model_steps(Index phase, Index interval, Index steps) {
+  WMLOCO_CHECK(interval >= 1 && phase >= 0 && phase < interval, "agent: phase ", phase,
+               " of interval ", interval);
+  std::vector<Index> out;
+  for (Index t = (interval - phase) % interval; t < steps; t += interval) out.push_back(t);
+  return out;
+}
+
 /// A minibatch of B envs × T steps, time-major ([· × T·B], step t = columns [t·B, (t+1)·B)).
+/// With rssm.interval I > 1 the world-model columns (`world_model_steps(phase, I, T)`) are
+/// picked out of the per-step ones; the other steps' `prev_actions` and `wm_noise` are unused.
 template <Scalar S>
 struct Batch {
   Index steps = 0, envs = 0;
+  Index phase = 0;  ///< the actor's step counter at step 0, modulo rssm.interval
   MatX<S> proprio, proprio_frame, depth, command, privileged;  ///< observations (normalised)
-  MatX<S> actions, prev_actions;         ///< a_t and a_{t−1} [action × T·B]
-  MatX<S> starts;                        ///< [1 × T·B] 1 on the first step of an episode
+  MatX<S> actions;                                             ///< a_t [action × T·B]
+  MatX<S> prev_actions;  ///< the world model's action input at t [action_input × T·B]: a_{t−1}
+                         ///< (I = 1), a_{t−I} … a_{t−1} oldest first (I > 1)
+  MatX<S> starts;        ///< [1 × T·B] 1 on the first step of an episode
+  /// [1 × T·B], I > 1 only: 1 where an episode started since the last world-model step, up to
+  /// and including step t (taken before step t's world-model step: its accumulated is_first)
+  MatX<S> wm_starts;
   MatX<S> wm_noise;                      ///< [noise_size × T·B] posterior draws of collection
   MatX<S> wm_reward;                     ///< [1 × T·B] reward target of the world model
   MatX<S> initial_deter, initial_stoch;  ///< RSSM state before step 0 [· × B]
@@ -89,6 +115,37 @@ struct Forward {
   rssm::LossTerms world_model;     ///< WM-LOCO only
 };
 
+/// The h each policy column sees with rssm.interval > 1 [deter × T·B]: that of the latest
+/// world-model step at or before it (`initial` before the first), or tanh(h₀) for an env whose
+/// episode started since then — what `policy_step` reads from the actor state.
+template <Scalar S>
+autodiff::Var policy_deter(Model<S>& m, autodiff::Tape<S>& t, const Batch<S>& b,
+                           const std::vector<Index>& wm_steps, autodiff::Var initial,
+                           const rssm::Unroll& u) {
+  namespace ad = autodiff;
+  const Index envs = b.envs;
+  const auto h0 = ad::tanh(t, nn::param(t, m.arena, m.world_model.initial));
+  const auto pending = t.view(b.wm_starts);
+  std::vector<ad::Var> columns;
+  ad::Var latest = initial;
+  std::size_t next = 0;
+  for (Index k = 0; k < b.steps; ++k) {
+    if (next < wm_steps.size() && wm_steps[next] == k) {
+      latest = u.steps[next++].state.deter;
+      columns.push_back(latest);
+      continue;
+    }
+    if (b.wm_starts.middleCols(k * envs, envs).isZero()) {
+      columns.push_back(latest);
+      continue;
+    }
+    const auto start = ad::slice_cols(t, pending, k * envs, envs);
+    const auto keep = ad::affine(t, start, S(-1), S(1));
+    columns.push_back(ad::add(t, ad::mul(t, latest, keep), ad::matmul(t, h0, start)));
+  }
+  return ad::concat_cols(t, std::span<const ad::Var>(columns));
+}
+
 /// The tape forward over a minibatch. The tape views `b` (no copy): `b` must outlive every use
 /// of the graph, backward included.
 template <Scalar S>
@@ -101,19 +158,36 @@ Forward forward(Model<S>& m, autodiff::Tape<S>& t, const Batch<S>& b) {
   std::vector<ad::Var> policy_parts{e_p, t.view(b.command), e_d};
   Forward out;
   if (c.has_world_model()) {
+    const Index interval = c.world_model.interval, envs = b.envs;
+    const bool every = interval == 1;
+    // the world model's steps, and the per-step inputs at those steps only (I = 1: all of them)
+    const auto wm_steps = world_model_steps(b.phase, interval, b.steps);
+    WMLOCO_CHECK(!wm_steps.empty(), "agent forward: ", b.steps, " steps at phase ", b.phase,
+                 " hold no world-model step of rssm.interval ", interval);
+    const auto at_wm_steps = [&](ad::Var x) {
+      if (every) return x;
+      std::vector<ad::Var> parts;
+      for (Index k : wm_steps) parts.push_back(ad::slice_cols(t, x, k * envs, envs));
+      return ad::concat_cols(t, std::span<const ad::Var>(parts));
+    };
     const auto embed = ad::concat_rows(t, {e_p, e_d});
     std::vector<ad::Var> embeds;
-    for (Index k = 0; k < b.steps; ++k)
-      embeds.push_back(ad::slice_cols(t, embed, k * b.envs, b.envs));
+    for (Index k : wm_steps) embeds.push_back(ad::slice_cols(t, embed, k * envs, envs));
     const rssm::TapeState initial{t.view(b.initial_deter), t.view(b.initial_stoch)};
-    const auto u = rssm::unroll(c.world_model, t, m.arena, m.world_model, initial,
-                                std::span<const ad::Var>(embeds), t.view(b.prev_actions),
-                                t.view(b.starts), b.wm_noise);
-    const auto deter = c.detach_features ? ad::stop_gradient(t, u.deter) : u.deter;
+    // the noise of the world-model steps, gathered into the tape (its blocks never move)
+    const auto noise = at_wm_steps(t.view(b.wm_noise));
+    const auto u =
+        rssm::unroll(c.world_model, t, m.arena, m.world_model, initial,
+                     std::span<const ad::Var>(embeds), at_wm_steps(t.view(b.prev_actions)),
+                     every ? t.view(b.starts) : at_wm_steps(t.view(b.wm_starts)), t.value(noise));
+    auto deter = u.deter;
+    if (!every) deter = policy_deter(m, t, b, wm_steps, initial.deter, u);
+    if (c.detach_features) deter = ad::stop_gradient(t, deter);
     policy_parts.push_back(rssm::features(c.world_model, t, m.arena, m.world_model, deter));
     out.world_model = rssm::world_model_loss(
         c.world_model, t, m.arena, m.world_model, u,
-        rssm::Targets{t.view(b.proprio_frame), t.view(b.depth), t.view(b.wm_reward)});
+        rssm::Targets{at_wm_steps(t.view(b.proprio_frame)), at_wm_steps(t.view(b.depth)),
+                      at_wm_steps(t.view(b.wm_reward))});
     out.world_model_loss = out.world_model.total;
   }
   const auto x = ad::concat_rows(t, std::span<const ad::Var>(policy_parts));
@@ -127,12 +201,34 @@ Forward forward(Model<S>& m, autodiff::Tape<S>& t, const Batch<S>& b) {
 
 // ---- collection and deployment path (no tape) -----------------------------------------------
 
-/// Per-env recurrent state and the previous action.
+/// Per-env recurrent state and the previous action. `policy_step` reads `prev_action` (a_{k−1},
+/// which the caller sets after each step; zero after a reset) and counts the steps.
 template <Scalar S>
 struct ActorState {
   rssm::State<S> world_model;  ///< WM-LOCO only
   MatX<S> prev_action;         ///< [action × N]
+  std::int64_t step = 0;       ///< control steps since the state was made (the world model's phase)
+  /// rssm.interval I > 1 only: a_{k−I} … a_{k−1} oldest first [action·I × N] once step k has
+  /// pushed `prev_action` in (zeros after a reset)
+  MatX<S> action_history;
+  /// rssm.interval > 1 only: [1 × N] 1 where an episode started since the last world-model step
+  /// (that step then starts from the initial state with a zero action input)
+  MatX<S> wm_pending;
 };
+
+/// Whether the next `policy_step` of `s` is a world-model step (every step for interval 1).
+template <Scalar S>
+bool world_model_step(const Model<S>& m, const ActorState<S>& s) {
+  return m.cfg.has_world_model() && s.step % m.cfg.world_model.interval == 0;
+}
+
+/// The world model's action input at the latest `policy_step`: the action history (interval
+/// > 1, zeroed there for pending envs), or `prev_action` (interval 1, until the caller sets it).
+template <Scalar S>
+const MatX<S>& world_model_action(const Model<S>& m, const ActorState<S>& s) {
+  return m.cfg.world_model.interval > 1 && m.cfg.has_world_model() ? s.action_history
+                                                                   : s.prev_action;
+}
 
 /// Scratch of `act`, sized once for up to `capacity` envs.
 template <Scalar S>
@@ -142,7 +238,8 @@ struct ActWorkspace {
   nn::MlpWorkspace<S> proprio_encoder;
   nn::ConvNetWorkspace<S> depth_encoder;
   rssm::Workspace<S> world_model;
-  MatX<S> embed;  ///< [e_p; e_d], the world model's input
+  MatX<S> embed;      ///< [e_p; e_d], the world model's input
+  MatX<S> wm_action;  ///< interval > 1: the action history with the pending envs' zeroed
   MatX<S> policy_input, critic_input;
   nn::MoeWorkspace<S> actor, critic;
 };
@@ -157,6 +254,8 @@ ActWorkspace<S> make_act_workspace(const Model<S>& m, Index capacity) {
   ws.depth_encoder = nn::make_workspace<S>(m.depth_encoder, capacity);
   if (c.has_world_model())
     ws.world_model = rssm::make_workspace<S>(c.world_model, m.world_model, capacity);
+  if (c.has_world_model() && c.world_model.interval > 1)
+    ws.wm_action.resize(c.world_model.action_input(), capacity);
   ws.policy_input.resize(c.policy_input(), capacity);
   ws.critic_input.resize(c.critic.in, capacity);
   ws.embed.resize(c.proprio_embed + c.depth_embed(), capacity);
@@ -171,15 +270,25 @@ ActorState<S> make_actor_state(const Model<S>& m, Index envs) {
   if (m.cfg.has_world_model())
     s.world_model = rssm::make_state(m.cfg.world_model, m.arena, m.world_model, envs);
   s.prev_action = MatX<S>::Zero(m.cfg.inputs.action, envs);
+  if (m.cfg.has_world_model() && m.cfg.world_model.interval > 1) {
+    s.action_history = MatX<S>::Zero(m.cfg.world_model.action_input(), envs);
+    s.wm_pending = MatX<S>::Ones(1, envs);  // fresh episodes
+  }
   return s;
 }
 
-/// Restarts the listed envs' memory (their episodes were reset).
+/// Restarts the listed envs' memory (their episodes were reset): the world model's state is
+/// the initial one from now on (what the policy sees until the next world-model step), the
+/// actions are forgotten, and with interval > 1 the env is marked for that next step.
 template <Scalar S>
 void reset(const Model<S>& m, ActorState<S>& s, std::span<const Index> envs) {
   if (m.cfg.has_world_model())
     rssm::reset(m.cfg.world_model, m.arena, m.world_model, s.world_model, envs);
-  for (Index e : envs) s.prev_action.col(e).setZero();
+  for (Index e : envs) {
+    s.prev_action.col(e).setZero();
+    if (s.action_history.size() > 0) s.action_history.col(e).setZero();
+    if (s.wm_pending.size() > 0) s.wm_pending(0, e) = 1;
+  }
 }
 
 /// Raw observations of N envs as the agent consumes them (views of the env's matrices).
@@ -188,9 +297,13 @@ struct ObservationView {
   ConstMatMap<S> proprio, depth, command, privileged;
 };
 
-/// The policy's distribution mean and the value for N envs, advancing the recurrent state.
-/// The proprio history is normalised with the running statistics (not updated here).
-/// \param wm_noise [noise_size × N] posterior draws; `deterministic` uses the posterior mean
+/// The policy's distribution mean and the value for N envs, advancing the recurrent state and
+/// the step counter. The proprio history is normalised with the running statistics (not
+/// updated here). With rssm.interval > 1 it first pushes `s.prev_action` into the action
+/// history, steps the world model only on its steps (`world_model_step`) and otherwise reuses
+/// the latest h (see the file comment).
+/// \param wm_noise [noise_size × N] posterior draws (read on world-model steps only);
+///        `deterministic` uses the posterior mean
 /// \param mean [action × N], value [1 × N] (may be empty for deployment: then not computed)
 template <Scalar S>
 void policy_step(const Model<S>& m, ActorState<S>& s, const ObservationView<S>& obs,
@@ -211,11 +324,41 @@ void policy_step(const Model<S>& m, ActorState<S>& s, const ObservationView<S>& 
   const auto e_d = nn::forward(m.arena, m.depth_encoder, obs.depth, ws.depth_encoder);
   x.middleRows(pe + cmd, de) = e_d;
   if (c.has_world_model()) {
-    auto embed = ws.embed.leftCols(n);
-    embed.topRows(pe) = x.topRows(pe);
-    embed.bottomRows(de) = e_d;
-    rssm::observe(c.world_model, m.arena, m.world_model, s.world_model, s.prev_action, embed,
-                  wm_noise, deterministic, ws.world_model);
+    const Index interval = c.world_model.interval, a = c.inputs.action;
+    if (interval > 1) {
+      // envs restarted since the last world-model step hold the initial state of the current
+      // weights (an update may have moved h₀ since their reset), as the tape's start gives it
+      WMLOCO_CHECK_SIZE(s.wm_pending.cols(), n, "agent act: pending starts columns");
+      for (Index e = 0; e < n; ++e)
+        if (s.wm_pending(0, e) != S(0))
+          rssm::reset(c.world_model, m.arena, m.world_model, s.world_model,
+                      std::span<const Index>(&e, 1));
+      // a_{k−1} joins the history: blocks move one place towards the front (oldest first)
+      auto& hist = s.action_history;
+      WMLOCO_CHECK_SIZE(hist.cols(), n, "agent act: action history columns");
+      for (Index i = 0; i + 1 < interval; ++i)
+        hist.middleRows(i * a, a) = hist.middleRows((i + 1) * a, a);
+      hist.bottomRows(a) = s.prev_action;
+    }
+    if (s.step % interval == 0) {
+      auto embed = ws.embed.leftCols(n);
+      embed.topRows(pe) = x.topRows(pe);
+      embed.bottomRows(de) = e_d;
+      if (interval == 1) {
+        rssm::observe(c.world_model, m.arena, m.world_model, s.world_model, s.prev_action, embed,
+                      wm_noise, deterministic, ws.world_model);
+      } else {
+        // envs restarted since the last world-model step: their state is the initial one (set
+        // above), their action input is zero (as observe_step's start does on the tape)
+        auto action = ws.wm_action.leftCols(n);
+        action = s.action_history;
+        for (Index e = 0; e < n; ++e)
+          if (s.wm_pending(0, e) != S(0)) action.col(e).setZero();
+        rssm::observe(c.world_model, m.arena, m.world_model, s.world_model, action, embed, wm_noise,
+                      deterministic, ws.world_model);
+        s.wm_pending.setZero();
+      }
+    }
     rssm::features(c.world_model, m.arena, m.world_model, s.world_model.deter,
                    x.bottomRows(c.world_model.feature), ws.world_model);
   }
@@ -226,6 +369,7 @@ void policy_step(const Model<S>& m, ActorState<S>& s, const ObservationView<S>& 
     if (c.inputs.privileged > 0) ci.bottomRows(c.inputs.privileged) = obs.privileged;
     nn::forward(m.arena, m.critic, ci, value, ws.critic);
   }
+  ++s.step;
 }
 
 }  // namespace wmloco::agent

@@ -8,8 +8,13 @@
 ///   iteration as its counter; loading checks every name and shape, so a checkpoint of another
 ///   architecture (or method) is refused with the first tensor that differs;
 /// - `state.json`: the integers and doubles (iteration, learning rate, Adam steps, normaliser
-///   counts, the RNG state as decimal strings) and the method; `load` checks that both files
-///   belong to the same iteration.
+///   counts, the actor's step counter, the RNG state as decimal strings) and the method; `load`
+///   checks that both files belong to the same iteration.
+///
+/// With rssm.interval > 1 the actor's action history and pending episode starts are tensors
+/// too, and its step counter (the world model's phase) is restored: the resumed run steps the
+/// world model on the same control steps. Checkpoints of interval 1 hold neither tensor (as
+/// before the option existed); a checkpoint without `actor_step` loads it as 0.
 
 #include <filesystem>
 #include <string>
@@ -59,6 +64,8 @@ std::vector<nn::TensorView<S>> checkpoint_tensors(Model<S>& m, Trainer<S>& tr) {
   add(v, "actor/deter", tr.actor.world_model.deter);
   add(v, "actor/stoch", tr.actor.world_model.stoch);
   add(v, "actor/prev_action", tr.actor.prev_action);
+  add(v, "actor/action_history", tr.actor.action_history);  // interval > 1 only (else empty)
+  add(v, "actor/wm_pending", tr.actor.wm_pending);
   add(v, "actor/start", tr.start);
   add(v, "actor/last_reward", tr.last_reward);
   return v;
@@ -104,6 +111,7 @@ void save_checkpoint(const std::string& dir, Model<S>& m, Trainer<S>& tr) {
   j.set("amp_adam_step", static_cast<long long>(tr.amp_adam_state.step));
   j.set("proprio_normalizer_count", m.proprio_normalizer.count);
   j.set("amp_normalizer_count", m.discriminator.normalizer.count);
+  j.set("actor_step", static_cast<long long>(tr.actor.step));
   j.set("rng", detail::rng_json(tr.rng.state()));
   core::write_file_atomic(dir + "/state.json", j.dump(2) + "\n");
 }
@@ -130,6 +138,12 @@ void load_checkpoint(const std::string& dir, Model<S>& m, Trainer<S>& tr) {
   tr2.last_reward = tr.last_reward;
   const auto counter = nn::load_tensors(dir + "/tensors.bin", detail::checkpoint_tensors(m2, tr2));
   const auto iteration = j.at("iteration").as_int("iteration");
+  const auto* actor_step = j.find("actor_step");
+  WMLOCO_REQUIRE(
+      actor_step != nullptr || m.cfg.world_model.interval == 1 || !m.cfg.has_world_model(),
+      json_path, ": no actor_step, which rssm.interval ", m.cfg.world_model.interval,
+      " needs (the world model's phase)");
+  const std::int64_t step = actor_step != nullptr ? actor_step->as_int("actor_step") : 0;
   WMLOCO_REQUIRE(static_cast<long long>(counter) == iteration, dir,
                  ": tensors.bin is of iteration ", counter, " but state.json of ", iteration,
                  " (an interrupted save?)");
@@ -145,6 +159,7 @@ void load_checkpoint(const std::string& dir, Model<S>& m, Trainer<S>& tr) {
   tr.adam_state.step = j.at("adam_step").as_int("adam_step");
   tr.amp_adam_state.step = j.at("amp_adam_step").as_int("amp_adam_step");
   tr.actor = std::move(tr2.actor);
+  tr.actor.step = step;
   tr.start = std::move(tr2.start);
   tr.last_reward = std::move(tr2.last_reward);
   tr.adam.lr = j.at("learning_rate").as_number("learning_rate");

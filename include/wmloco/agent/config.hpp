@@ -90,6 +90,10 @@ inline Config resolve(Config c) {
   c.critic.in = c.policy_input() + in.privileged;
   c.critic.out = 1;
   ppo::validate(c.ppo);
+  // the update replays whole rollouts: each must hold a world-model step to unroll and train
+  WMLOCO_REQUIRE(!c.has_world_model() || c.world_model.interval <= c.ppo.steps_per_env,
+                 "rssm.interval (", c.world_model.interval, ") must not exceed ppo.steps_per_env (",
+                 c.ppo.steps_per_env, "): every rollout must hold a world-model step");
   if (c.use_amp) {
     c.amp.state = in.amp_state;
     amp::validate(c.amp);

@@ -24,14 +24,18 @@ enum Group : std::size_t {
   g_wm_noise,
   g_wm_reward,
   g_amp_transition,
+  g_wm_start,  ///< rssm.interval > 1: the actor's wm_pending before the step (else 0 rows)
   g_count
 };
 
 /// T steps of N envs, and the world model's state before step 0 (truncated BPTT).
+/// Per step t the storage holds the world model's action input (`g_prev_action`: a_{t−1}, or
+/// the last rssm.interval actions) and its noise (`g_wm_noise`, zero off the world-model steps).
 template <Scalar S>
 struct Rollout {
   ppo::Storage<S> storage;
   MatX<S> initial_deter, initial_stoch;  ///< [deter × N], [stoch × N]
+  Index phase = 0;  ///< the actor's step counter at step 0, modulo rssm.interval
 };
 
 template <Scalar S>
@@ -45,11 +49,13 @@ Rollout<S> make_rollout(const Model<S>& m, Index envs) {
   dims[g_depth] = in.depth.channels * in.depth.height * in.depth.width;
   dims[g_command] = in.command;
   dims[g_privileged] = in.privileged;
-  dims[g_prev_action] = in.action;
+  const bool slower = c.has_world_model() && c.world_model.interval > 1;
+  dims[g_prev_action] = c.has_world_model() ? c.world_model.action_input() : in.action;
   dims[g_wm_noise] = noise;
   dims[g_wm_reward] = 1;
   dims[g_amp_transition] = c.use_amp ? 2 * in.amp_state : 0;
-  Rollout<S> r{ppo::Storage<S>(c.ppo.steps_per_env, envs, dims, in.action), {}, {}};
+  dims[g_wm_start] = slower ? 1 : 0;
+  Rollout<S> r{ppo::Storage<S>(c.ppo.steps_per_env, envs, dims, in.action), {}, {}, 0};
   if (c.has_world_model()) {
     r.initial_deter.resize(c.world_model.deter, envs);
     r.initial_stoch.resize(c.world_model.stoch_size(), envs);
@@ -114,6 +120,7 @@ void act(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, Index t, const ObservationV
     // the state before step 0, with this step's resets applied as the unroll will apply them
     r.initial_deter = tr.actor.world_model.deter;
     r.initial_stoch = tr.actor.world_model.stoch;
+    r.phase = static_cast<Index>(tr.actor.step % c.world_model.interval);
   }
   auto block = [&](Group g) { return st.observation_block(g, t); };
   if (c.normalize_proprio)
@@ -123,12 +130,17 @@ void act(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, Index t, const ObservationV
   block(g_depth) = obs.depth;
   block(g_command) = obs.command;
   if (c.inputs.privileged > 0) block(g_privileged) = obs.privileged;
-  block(g_prev_action) = tr.actor.prev_action;
   block(g_wm_reward) = tr.last_reward;
   st.episode_starts.row(t) = tr.start;
-  if (c.has_world_model()) rssm::draw_noise(c.world_model, block(g_wm_noise), tr.rng);
+  if (tr.actor.wm_pending.size() > 0) block(g_wm_start) = tr.actor.wm_pending;
+  // the noise is drawn on the world-model steps only (every step for interval 1)
+  if (world_model_step(m, tr.actor))
+    rssm::draw_noise(c.world_model, block(g_wm_noise), tr.rng);
+  else if (c.has_world_model())
+    block(g_wm_noise).setZero();
   auto mean = st.block(st.action_mean, t, n);
   policy_step(m, tr.actor, obs, block(g_wm_noise), false, mean, tr.value, tr.act_ws);
+  block(g_prev_action) = world_model_action(m, tr.actor);  // after the history took a_{t−1}
   st.values.row(t) = tr.value;
   auto a = st.action_block(t);
   nn::sample(m.arena, m.action_dist, mean, a, tr.rng);
@@ -260,6 +272,7 @@ UpdateStats update(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, const amp::Motion
       const Index B = static_cast<Index>(pick.size());
       b.steps = T;
       b.envs = B;
+      b.phase = r.phase;
       auto g = [&](Group grp, MatX<S>& to) {
         detail::gather(st.observations[grp], T, N, pick, to);
       };
@@ -271,6 +284,7 @@ UpdateStats update(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, const amp::Motion
       g(g_prev_action, b.prev_actions);
       g(g_wm_noise, b.wm_noise);
       g(g_wm_reward, b.wm_reward);
+      g(g_wm_start, b.wm_starts);
       detail::gather(st.actions, T, N, pick, b.actions);
       detail::gather(st.action_mean, T, N, pick, old_mean);
       detail::gather(st.action_std, T, N, pick, old_std);
