@@ -72,6 +72,7 @@ inline train::Settings make_settings(RunConfig& c) {
   s.add("rssm.deter", a.world_model.deter, "deterministic state size h");
   s.add("rssm.stoch", a.world_model.stoch, "stochastic latent size z (Gaussian)");
   s.add("rssm.hidden", a.world_model.hidden, "RSSM hidden width");
+  s.add("rssm.interval", a.world_model.interval, "an RSSM step every K control steps (WMP: 5)");
   s.add("rssm.beta", a.world_model.beta, "β of the KL term");
   s.add("rssm.kl_balancing", a.world_model.kl_balancing, "DreamerV3 KL balancing");
   s.add("rssm.free_nats", a.world_model.free_nats, "free nats per sample (0 = off)");
