@@ -67,6 +67,7 @@ struct Ours {
   sim::BoxTerrain terrain;
   VecX<double> applied = VecX<double>::Zero(12);
   bool squat = false;
+  long steps = 0, sweeps = 0;  // Gauss-Seidel sweeps per step: what the warm start saves
   explicit Ours(bool stairs, bool squat_)
       : g(load()), d(g.model), terrain(scene(stairs)), squat(squat_) {
     d.q = sim::standing_configuration(g, g.default_pose, stairs ? 0.1 : 0.0);
@@ -81,6 +82,8 @@ struct Ours {
   void step() {
     sim::apply_pd(g.model, d, g.kp, g.kd, squat_targets(g, d.time, squat), applied);
     sim::step(g.model, d, terrain, terrain.friction());
+    ++steps;
+    sweeps += d.solver_sweeps;
   }
 };
 
@@ -173,7 +176,9 @@ void single_thread(bool stairs, bool squat) {
                            (squat ? ", squatting" : ", standing") + ", 1 thread";
   Ours ours(stairs, squat);
   const double t_ours = bench::seconds_per_call([&] { ours.step(); });
-  std::printf("# ours: %d contacts, base z %.3f\n", ours.d.contact_count, ours.d.q[2]);
+  std::printf("# ours: %d contacts, base z %.3f, %.1f solver sweeps per step\n",
+              ours.d.contact_count, ours.d.q[2],
+              static_cast<double>(ours.sweeps) / static_cast<double>(ours.steps));
 #ifdef WMLOCO_HAVE_MUJOCO
   Mujoco mj(stairs, ours);
   if (!mj.m) {

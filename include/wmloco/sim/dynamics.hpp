@@ -73,20 +73,30 @@ inline Vec3d point_velocity(const Data& data, int body, const Vec3d& p) {
   return v.tail<3>() + v.head<3>().cross(p);
 }
 
+/// The rows Dᵀ·J_p(q) (K × nv): velocity of world point `p` on `body` along each of the K world
+/// directions in the rows of `directions`, in one walk up the chain.
+/// \param rows output, K × nv; entries of dofs that do not move the point are set to 0
+template <int K, class Rows>
+void point_directions_jacobian(const Model& model, const Data& data, int body, const Vec3d& p,
+                               const Eigen::Matrix<double, K, 3>& directions, Rows&& rows) {
+  rows.setZero();
+  for (int j = body; j >= 0; j = model.bodies[static_cast<std::size_t>(j)].parent) {
+    const Body& b = model.bodies[static_cast<std::size_t>(j)];
+    for (int k = 0; k < joint_dofs(b); ++k) {
+      const auto s = data.motion_subspace.col(b.v_index + k);
+      // the point's linear velocity per unit dof velocity: v_o + ω × p
+      const Vec3d jp = s.tail<3>() + s.head<3>().cross(p);
+      rows.col(b.v_index + k) = directions * jp;
+    }
+  }
+}
+
 /// The row dᵀ·J_p(q) (1 × nv): velocity of world point `p` on `body` along world direction `d`.
 /// \param row output, nv entries; entries of dofs that do not move the point are set to 0
 template <class Row>
 void point_direction_jacobian(const Model& model, const Data& data, int body, const Vec3d& p,
                               const Vec3d& d, Row&& row) {
-  row.setZero();
-  Vec6 w;
-  w.head<3>() = p.cross(d);
-  w.tail<3>() = d;
-  for (int j = body; j >= 0; j = model.bodies[static_cast<std::size_t>(j)].parent) {
-    const Body& b = model.bodies[static_cast<std::size_t>(j)];
-    for (int k = 0; k < joint_dofs(b); ++k)
-      row[b.v_index + k] = w.dot(data.motion_subspace.col(b.v_index + k));
-  }
+  point_directions_jacobian<1>(model, data, body, p, d.transpose(), row);
 }
 
 namespace detail {

@@ -196,12 +196,14 @@ struct Data {
     contacts.resize(static_cast<std::size_t>(model.contact.max_contacts));
     box_candidates.reserve(256);
     jac = MatX<double>::Zero(max_rows, nv);
-    minv_jt = MatX<double>::Zero(nv, max_rows);
+    scaled_jac = MatX<double>::Zero(max_rows, nv);
     delassus = MatX<double>::Zero(max_rows, max_rows);
     row_target = VecX<double>::Zero(max_rows);
     row_lambda = VecX<double>::Zero(max_rows);
     row_velocity = VecX<double>::Zero(max_rows);
     row_bound = VecX<double>::Zero(max_rows);
+    row_inv_diag = VecX<double>::Zero(max_rows);
+    row_softness = VecX<double>::Zero(max_rows);
     row_kind.assign(static_cast<std::size_t>(max_rows), 0);
     row_owner.assign(static_cast<std::size_t>(max_rows), 0);
     warm_contacts.resize(contacts.size());
@@ -246,12 +248,14 @@ struct Data {
   bool contact_overflow = false;           ///< more contacts than capacity in the last step
   std::vector<Vec3d> contact_force;        ///< terrain force on each body, world [N]
   MatX<double> jac;                        ///< constraint Jacobian rows
-  MatX<double> minv_jt;                    ///< L⁻¹ Jᵀ with L Lᵀ the step's factor
+  MatX<double> scaled_jac;                 ///< J L⁻ᵀ with L Lᵀ the step's factor
   MatX<double> delassus;                   ///< buffer; J M̃⁻¹ Jᵀ packed as m × m at its front
   VecX<double> row_target;                 ///< desired row velocity
   VecX<double> row_lambda;                 ///< row impulse [N·s]
   VecX<double> row_velocity;               ///< row velocity during the solve
   VecX<double> row_bound;                  ///< friction coefficient or impulse bound
+  VecX<double> row_inv_diag;               ///< 1 / the regularised Delassus diagonal
+  VecX<double> row_softness;               ///< regularisation · Delassus diagonal
   std::vector<int> row_kind;               ///< 0 normal, 1 tangent, 2 limit, 3 dry friction
   std::vector<int> row_owner;              ///< contact index (normal/tangent rows)
   int row_count = 0;                       ///< live rows

@@ -81,9 +81,9 @@ inline void build_rows(const Model& model, Data& data, double friction) {
     Vec3d t1, t2;
     tangent_basis(c.normal, t1, t2);
     const int r = data.row_count;
-    point_direction_jacobian(model, data, body, c.point, c.normal, data.jac.row(r));
-    point_direction_jacobian(model, data, body, c.point, t1, data.jac.row(r + 1));
-    point_direction_jacobian(model, data, body, c.point, t2, data.jac.row(r + 2));
+    Mat3d directions;
+    directions << c.normal.transpose(), t1.transpose(), t2.transpose();
+    point_directions_jacobian<3>(model, data, body, c.point, directions, data.jac.middleRows<3>(r));
     add_row(data, normal_row, k, gap_target(c.distance, erp, dt), friction);
     add_row(data, tangent_row, k, 0, friction);
     add_row(data, tangent_row, k, 0, friction);
@@ -122,6 +122,17 @@ inline void build_rows(const Model& model, Data& data, double friction) {
   }
 }
 
+// X ← X L⁻ᵀ for the lower factor L stored in `factor`, column by column (each a GEMV over
+// the columns done): at these sizes (nv 18, a few dozen rows) this is 3× Eigen's blocked
+// triangular solver, which spends more on packing than on arithmetic
+template <class Factor, class X>
+void solve_lower_transpose_right(const Factor& factor, X& x) {
+  for (Index k = 0; k < factor.rows(); ++k) {
+    if (k > 0) x.col(k).noalias() -= x.leftCols(k) * factor.row(k).head(k).transpose();
+    x.col(k) /= factor(k, k);
+  }
+}
+
 // projected Gauss-Seidel on (A + R) λ = target − J v_free with the row constraints
 inline void solve_rows(const Model& model, Data& data) {
   const int m = data.row_count;
@@ -129,7 +140,11 @@ inline void solve_rows(const Model& model, Data& data) {
   auto w = data.row_velocity.head(m);
   auto lambda = data.row_lambda.head(m);
   w.noalias() += a * lambda;  // warm start
+  // the per-row constants of every sweep: divisions are off the sweep's dependency chain
   const double reg = model.contact.regularisation;
+  auto inv_diag = data.row_inv_diag.head(m), soft = data.row_softness.head(m);
+  soft = reg * a.diagonal();
+  inv_diag = ((1 + reg) * a.diagonal().array() + 1e-12).inverse();
   double change = 0;
   const auto apply = [&](int r, double delta) {
     if (delta != 0) {
@@ -144,27 +159,33 @@ inline void solve_rows(const Model& model, Data& data) {
     ++data.solver_sweeps;
     for (int r = 0; r < m; ++r) {
       const int kind = data.row_kind[static_cast<std::size_t>(r)];
-      const double arr = a(r, r) * (1 + reg) + 1e-12;
-      const double soft = reg * a(r, r);
-      const double step = (data.row_target[r] - w[r] - soft * lambda[r]) / arr;
+      const double step = (data.row_target[r] - w[r] - soft[r] * lambda[r]) * inv_diag[r];
       if (kind == normal_row) {
-        apply(r, std::max(0.0, lambda[r] + step) - lambda[r]);
-        // the friction pair of this contact, projected on the cone ‖λₜ‖ ≤ μ λₙ
+        const double dn = std::max(0.0, lambda[r] + step) - lambda[r];
+        // the friction pair of this contact (seeing the new normal impulse), projected on the
+        // cone ‖λₜ‖ ≤ μ λₙ; the three rows then update w in one pass
         double t[2];
         for (int j = 0; j < 2; ++j) {
           const int rt = r + 1 + j;
-          const double at = a(rt, rt) * (1 + reg) + 1e-12;
-          t[j] = lambda[rt] + (-w[rt] - reg * a(rt, rt) * lambda[rt]) / at;
+          const double wt = w[rt] + a(rt, r) * dn;
+          t[j] = lambda[rt] - (wt + soft[rt] * lambda[rt]) * inv_diag[rt];
         }
-        const double limit = data.row_bound[r] * lambda[r];
-        const double norm = std::hypot(t[0], t[1]);
+        const double limit = data.row_bound[r] * (lambda[r] + dn);
+        // sqrt, not std::hypot: impulses are never near overflow, and hypot costs 5× as much
+        const double norm = std::sqrt(t[0] * t[0] + t[1] * t[1]);
         if (norm > limit) {
           const double s = norm > 0 ? limit / norm : 0;
           t[0] *= s;
           t[1] *= s;
         }
-        apply(r + 1, t[0] - lambda[r + 1]);
-        apply(r + 2, t[1] - lambda[r + 2]);
+        const double d1 = t[0] - lambda[r + 1], d2 = t[1] - lambda[r + 2];
+        if (dn != 0 || d1 != 0 || d2 != 0) {
+          w += a.col(r) * dn + a.col(r + 1) * d1 + a.col(r + 2) * d2;
+          lambda[r] += dn;
+          lambda[r + 1] += d1;
+          lambda[r + 2] += d2;
+          change = std::max({change, std::abs(dn), std::abs(d1), std::abs(d2)});
+        }
         r += 2;
       } else if (kind == limit_row) {
         apply(r, std::max(0.0, lambda[r] + step) - lambda[r]);
@@ -228,17 +249,17 @@ inline StepStatus step(const Model& model, Data& data, const BoxTerrain& terrain
   const int m = data.row_count;
   if (m == 0) data.warm_contact_count = 0;
   if (m > 0) {
-    // with M̃ = L Lᵀ: Y = L⁻¹ Jᵀ, Delassus J M̃⁻¹ Jᵀ = Yᵀ Y, correction M̃⁻¹ Jᵀ λ = L⁻ᵀ (Y λ)
+    // with M̃ = L Lᵀ: X = J L⁻ᵀ, Delassus J M̃⁻¹ Jᵀ = X Xᵀ, correction M̃⁻¹ Jᵀ λ = L⁻ᵀ (Xᵀ λ)
     auto jac = data.jac.topRows(m);
-    auto y = data.minv_jt.leftCols(m);
-    y = jac.transpose();
-    data.llt.matrixL().solveInPlace(y);
+    auto x = data.scaled_jac.topRows(m);
+    x = jac;
+    detail::solve_lower_transpose_right(data.llt.matrixLLT(), x);
     // packed m × m at the front of the buffer: one env's solve stays in cache
-    Eigen::Map<MatX<double>>(data.delassus.data(), m, m).noalias() = y.transpose() * y;
+    Eigen::Map<MatX<double>>(data.delassus.data(), m, m).noalias() = x * x.transpose();
     data.row_velocity.head(m).noalias() = jac * data.v_free;
     detail::solve_rows(model, data);
     detail::store_warm_start(data);
-    data.rhs.noalias() = y * data.row_lambda.head(m);
+    data.rhs.noalias() = x.transpose() * data.row_lambda.head(m);
     data.llt.matrixU().solveInPlace(data.rhs);
     data.v_free += data.rhs;
     for (int k = 0; k < data.contact_count; ++k) {
