@@ -12,4 +12,5 @@
 #include <wmloco/nn/linear.hpp>
 #include <wmloco/nn/mlp.hpp>
 #include <wmloco/nn/moe.hpp>
+#include <wmloco/nn/normalizer.hpp>
 #include <wmloco/nn/serialize.hpp>

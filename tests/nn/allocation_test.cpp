@@ -39,19 +39,22 @@ TEST_CASE("inference forwards allocate nothing at batch 1 and 4", "[nn][inferenc
   auto ws_moe = nn::make_workspace<float>(moe, 4);
   const MatX<float> x = MatX<float>::Random(12, 4), h = MatX<float>::Random(64, 4);
   const MatX<float> img = MatX<float>::Random(18 * 32, 4);
-  MatX<float> y(6, 4), h_next(64, 4);
+  MatX<float> y(6, 4), h_next(64, 4), x_norm(12, 4);
+  nn::Normalizer<float> norm(12);
+  norm.update(x);
   // Eigen's multithreaded GEMM (OpenMP) allocates per product; inference runs single-threaded
   const int threads = Eigen::nbThreads();
   Eigen::setNbThreads(1);
   for (const Index batch : {Index(1), Index(4)}) {
     const long before = allocations.load();
+    norm.apply(x.leftCols(batch), x_norm.leftCols(batch));
     nn::forward(a, mlp, x.leftCols(batch), y.leftCols(batch), ws_mlp);
     nn::forward(a, gru, x.leftCols(batch), h.leftCols(batch), h_next.leftCols(batch), ws_gru);
     const float e = nn::forward(a, enc, img.leftCols(batch), ws_enc)(0, 0);
     const float d = nn::forward(a, dec, x.leftCols(batch), ws_dec)(0, 0);
     nn::forward(a, moe, x.leftCols(batch), y.leftCols(batch), ws_moe);
     CHECK(allocations.load() - before == 0);
-    CHECK(std::isfinite(e + d + y(0, 0) + h_next(0, 0)));
+    CHECK(std::isfinite(e + d + y(0, 0) + h_next(0, 0) + x_norm(0, 0)));
   }
   Eigen::setNbThreads(threads);
 }

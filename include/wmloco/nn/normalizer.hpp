@@ -39,8 +39,10 @@ struct Normalizer {
   /// out = (x − μ) / (σ + eps), column by column. `out` may alias `x`.
   void apply(ConstMatRef<S> x, MatRef<S> out) const {
     WMLOCO_CHECK_SIZE(x.rows(), dim(), "normaliser apply: feature rows");
-    const VecX<S> inv = (var.array().sqrt() + eps).inverse();
-    out = (x.colwise() - mean).array().colwise() * inv.array();
+    // column by column: a colwise quotient by an expression would evaluate it into a heap
+    // temporary, and apply runs on every control step of a deployed policy
+    for (Index j = 0; j < x.cols(); ++j)
+      out.col(j).array() = (x.col(j).array() - mean.array()) / (var.array().sqrt() + eps);
   }
 };
 
