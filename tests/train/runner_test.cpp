@@ -174,6 +174,40 @@ TEST_CASE("a resumed run continues exactly: 4 iterations = 2 + resume + 2", "[tr
   std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("a slower world model (rssm.interval 5) resumes exactly too: the phase continues",
+          "[train][resume][interval]") {
+  // 24 steps per rollout: the resume at iteration 2 falls at phase 48 % 5 = 3, with episodes
+  // (horizon 30) restarting mid-interval
+  const auto dir = (std::filesystem::temp_directory_path() / "wmloco_train_resume_5").string();
+  std::filesystem::remove_all(dir);
+  train::Config cfg;
+  cfg.iterations = 4;
+  cfg.run_dir = dir;
+  cfg.save_interval = 2;
+  auto a_cfg = small_agent(agent::Method::wmloco);
+  a_cfg.world_model.interval = 5;
+  PlaneEnv straight_env(16);
+  train::Runner straight(cfg, a_cfg, straight_env, plane_library());
+  straight.run([](const train::IterationLog&) {});
+  auto half = cfg;
+  half.iterations = 2;
+  half.run_dir = dir + "/half";
+  PlaneEnv first_env(16);
+  train::Runner first(half, a_cfg, first_env, plane_library());
+  first.run([](const train::IterationLog&) {});
+  PlaneEnv resumed_env(16);
+  auto rest = cfg;
+  rest.run_dir = dir + "/rest";
+  train::Runner resumed(rest, a_cfg, resumed_env, plane_library());
+  resumed.load(half.run_dir + "/checkpoint");
+  CHECK(resumed.trainer().actor.step == 48);
+  resumed.run([](const train::IterationLog&) {});
+  CHECK(resumed.trainer().actor.step == straight.trainer().actor.step);
+  CHECK(resumed.trainer().actor.action_history == straight.trainer().actor.action_history);
+  CHECK(resumed.model().arena.values() == straight.model().arena.values());
+  std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("the runner trains both methods from the same code and logs every term",
           "[train][learning]") {
   for (auto method : {agent::Method::ppo, agent::Method::wmloco}) {
