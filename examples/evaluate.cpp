@@ -133,7 +133,7 @@ int run(int argc, char** argv) {
   }
   eval::validate(protocol);
   examples::resolve_terrain(c);
-  Eigen::setNbThreads(c.gemm_threads);
+  Eigen::setNbThreads(1);  // batch inference beside the env's pool (see train.cpp)
   const std::string checkpoint = dir + "/checkpoint";
   const auto classes = classes_of(
       terrain_choice == "run" ? (c.terrain == "mixed" ? "all" : c.terrain) : terrain_choice);

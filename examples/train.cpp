@@ -73,9 +73,13 @@ int train_and_evaluate(const examples::RunConfig& c, const train::Settings& s, b
     f << "# resolved configuration of this run (load with --config)\n" << s.dump();
   }
 
-  Eigen::setNbThreads(c.gemm_threads);
+  // GEMMs outside the agent on one thread: OpenMP workers would compete with the env's pool;
+  // the runner gives the agent's own GEMMs train.gemm_threads (0: as many as the env)
+  Eigen::setNbThreads(1);
+  train::Config tc = c.train;
+  if (tc.gemm_threads == 0) tc.gemm_threads = c.env.threads;
   examples::Rig<Sim> rig(c, c.env);
-  train::Runner runner(c.train, c.agent, rig.task, examples::load_motion(c));
+  train::Runner runner(tc, c.agent, rig.task, examples::load_motion(c));
   if (resume) runner.load(dir + "/checkpoint");
   std::signal(SIGINT, on_sigint);
   const bool tty = isatty(STDOUT_FILENO);

@@ -6,6 +6,9 @@
 // Anchor: the bare env step of the same task (no policy) in the same run, so the ratio is the
 // share of collection throughput the policy leaves (1 = inference is free).
 //
+// The agent's GEMMs (policy forward in collection, the update) run on as many threads as the
+// env (train.gemm_threads, the example's default); WMLOCO_GEMM_THREADS=K sets K instead.
+//
 // usage: wmloco_bench_train_loop [N ...]   (default 64 256 1024)
 #include <cstdio>
 #include <cstdlib>
@@ -42,10 +45,12 @@ env::Config task_config(Index n, int threads) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  const char* gemm = std::getenv("WMLOCO_GEMM_THREADS");
+  const int gemm_threads = gemm ? std::atoi(gemm) : 0;
   std::vector<Index> sizes;
   for (int i = 1; i < argc; ++i) sizes.push_back(std::atol(argv[i]));
   if (sizes.empty()) sizes = {64, 256, 1024};
-  Eigen::setNbThreads(1);  // the example's default (train.gemm_threads = 1)
+  Eigen::setNbThreads(1);  // GEMMs outside the agent on one thread, as in the train example
   sim::G1Config gc;
   const std::string here = __FILE__;
   gc.mjcf_path = here.substr(0, here.rfind("benchmarks/train/")) + "models/unitree_g1/g1_12dof.xml";
@@ -73,6 +78,7 @@ int main(int argc, char** argv) {
       train::Config tc;
       tc.iterations = 2;
       tc.run_dir = run_dir;
+      tc.gemm_threads = gemm_threads > 0 ? gemm_threads : threads;
       train::Runner runner(tc, ac, task, amp::make_library({amp::make_walking_clip()}));
       runner.step();  // warm-up: first-touch of the rollout and optimiser buffers
       const train::IterationLog l = runner.step();

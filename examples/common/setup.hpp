@@ -29,9 +29,7 @@ struct RunConfig {
   std::string model = std::string(WMLOCO_SOURCE_DIR) + "/models/unitree_g1/g1_12dof.xml";
   std::string motion =
       "";                ///< a wmloco-motion v1 CSV for the AMP prior; empty: the procedural walk
-  int sim_threads = 0;   ///< 0: the same as env.threads
-  int gemm_threads = 1;  ///< Eigen's GEMM threads in the update (OpenMP); 1 avoids spinning
-                         ///< OpenMP workers competing with the env's thread pool
+  int sim_threads = 0;  ///< 0: the same as env.threads
 };
 
 /// The defaults: the paper's settings scaled to a 2-core CPU (documented in README.md).
@@ -101,7 +99,8 @@ inline train::Settings make_settings(RunConfig& c) {
   s.add("env.num_envs", e.num_envs, "N parallel envs");
   s.add("env.threads", e.threads, "worker threads (sensors, rewards, physics)");
   s.add("env.sim_threads", c.sim_threads, "physics threads (0: env.threads)");
-  s.add("train.gemm_threads", c.gemm_threads, "Eigen GEMM threads in the update (OpenMP)");
+  s.add("train.gemm_threads", c.train.gemm_threads,
+        "Eigen GEMM threads of the agent in collection and update (0: env.threads)");
   s.add("env.seed", e.seed, "root of the envs' random streams");
   s.add("env.schedule", e.schedule, "reward schedule: stairs or stones (set by terrain)");
   s.add("env.episode_length", e.termination.episode_length, "training time limit [s]");

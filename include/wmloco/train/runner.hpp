@@ -9,8 +9,8 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
-#include <utility>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <wmloco/agent.hpp>
@@ -25,6 +25,9 @@ struct Config {
   std::string run_dir = "runs/wmloco";
   double time_budget_s = 0;         ///< stop (and checkpoint) after this wall time; 0 = none
   std::size_t return_window = 100;  ///< episodes in the running means (rsl_rl: 100)
+  /// Eigen GEMM threads of the agent: its batched forward in collection and the update (0: leave
+  /// Eigen's setting). The env's pool idles while they run, so they may have every core.
+  int gemm_threads = 0;
 };
 
 inline void validate(const Config& c) {
@@ -33,6 +36,7 @@ inline void validate(const Config& c) {
   WMLOCO_REQUIRE(!c.run_dir.empty(), "train.run_dir must not be empty");
   WMLOCO_REQUIRE(c.time_budget_s >= 0, "train.time_budget_s must be >= 0, got ", c.time_budget_s);
   WMLOCO_REQUIRE(c.return_window >= 1, "train.return_window must be >= 1");
+  WMLOCO_REQUIRE(c.gemm_threads >= 0, "train.gemm_threads must be >= 0, got ", c.gemm_threads);
 }
 
 /// The agent's input sizes from an env's observation spec; the depth encoder keeps the stage
@@ -60,6 +64,17 @@ concept CheckpointableEnv =
       e.save_state(dir, std::as_const(obs));
       e.load_state(dir, obs);
     };
+
+/// Sets Eigen's GEMM thread count for a scope (0: unchanged) and restores it, throw or not.
+struct GemmThreads {
+  int saved = Eigen::nbThreads();
+  explicit GemmThreads(int threads) {
+    if (threads > 0) Eigen::setNbThreads(threads);
+  }
+  ~GemmThreads() { Eigen::setNbThreads(saved); }
+  GemmThreads(const GemmThreads&) = delete;
+  GemmThreads& operator=(const GemmThreads&) = delete;
+};
 
 template <env::Env E>
 class Runner {
@@ -122,7 +137,10 @@ class Runner {
     const Index T = model_.cfg.ppo.steps_per_env, N = env_.num_envs();
     level_sum_ = 0;
     for (Index t = 0; t < T; ++t) {
-      agent::act(model_, trainer_, rollout_, t, view(), actions_);
+      {
+        const GemmThreads scope(cfg_.gemm_threads);
+        agent::act(model_, trainer_, rollout_, t, view(), actions_);
+      }
       frame_ = obs_.proprio_frame;
       env_.step(actions_, obs_, info);
       agent::record(model_, trainer_, rollout_, t, frame_, info.amp_transition, info.reward,
@@ -131,8 +149,11 @@ class Runner {
     }
     agent::compute_returns(model_, trainer_, rollout_, view());
     const auto t1 = clock::now();
-    log.update = agent::update(model_, trainer_, rollout_, model_.cfg.use_amp ? &expert_ : nullptr,
-                               env_.spec().control_dt);
+    {
+      const GemmThreads scope(cfg_.gemm_threads);
+      log.update = agent::update(model_, trainer_, rollout_,
+                                 model_.cfg.use_amp ? &expert_ : nullptr, env_.spec().control_dt);
+    }
     const auto t2 = clock::now();
     env_steps_ += T * N;
     log.iteration = trainer_.iteration;
