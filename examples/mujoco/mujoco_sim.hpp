@@ -31,6 +31,7 @@
 #include <wmloco/core/geometry.hpp>
 #include <wmloco/core/thread_pool.hpp>
 #include <wmloco/env/concepts.hpp>
+#include <wmloco/env/readback.hpp>
 #include <wmloco/terrain/export.hpp>
 
 namespace wmloco::mujoco_example {
@@ -84,7 +85,7 @@ inline std::string terrain_geoms(std::span<const core::Aabb<double>> boxes) {
   return doc.substr(b, e - b);
 }
 
-class MujocoSim {
+class MujocoSim : public env::SimReadback {
  public:
   static constexpr env::SimCapabilities capabilities{true, true, true};
 
@@ -193,21 +194,6 @@ class MujocoSim {
     publish(env);
   }
 
-  const MatX<double>& base_position() const { return base_pos_; }
-  const MatX<double>& base_orientation() const { return base_quat_; }
-  const MatX<double>& base_lin_vel_world() const { return lin_world_; }
-  const MatX<double>& base_ang_vel_world() const { return ang_world_; }
-  const MatX<double>& base_lin_vel_base() const { return lin_base_; }
-  const MatX<double>& base_ang_vel_base() const { return ang_base_; }
-  const MatX<double>& joint_pos() const { return joint_pos_; }
-  const MatX<double>& joint_vel() const { return joint_vel_; }
-  const MatX<double>& joint_torque() const { return joint_torque_; }
-  const MatX<double>& body_positions() const { return body_pos_; }
-  const MatX<double>& body_orientations() const { return body_quat_; }
-  const MatX<double>& contact_forces() const { return contact_; }
-  const VecX<double>& time() const { return time_; }
-  std::span<const std::uint8_t> blown_up() const { return blown_; }
-
  private:
   MujocoSimConfig cfg_;
   core::ThreadPool pool_;
@@ -219,10 +205,7 @@ class MujocoSim {
   std::vector<std::string> joint_names_, body_names_;
   std::vector<int> qadr_, vadr_, actuator_of_;
   VecX<double> kp_, kd_, tau_max_;
-  std::vector<std::uint8_t> blown_;
-  MatX<double> base_pos_, base_quat_, lin_world_, ang_world_, lin_base_, ang_base_;
-  MatX<double> joint_pos_, joint_vel_, joint_torque_, body_pos_, body_quat_, contact_, applied_;
-  VecX<double> time_;
+  MatX<double> applied_;
 
   void release() {
     for (auto* d : datas_) mj_deleteData(d);
@@ -263,15 +246,8 @@ class MujocoSim {
 
   void allocate() {
     const Index n = num_envs(), nj = num_joints(), nb = Index(body_names_.size());
-    blown_.assign(static_cast<std::size_t>(n), 0);
-    base_pos_ = MatX<double>::Zero(3, n);
-    base_quat_ = MatX<double>::Zero(4, n);
-    lin_world_ = ang_world_ = lin_base_ = ang_base_ = MatX<double>::Zero(3, n);
-    joint_pos_ = joint_vel_ = joint_torque_ = applied_ = MatX<double>::Zero(nj, n);
-    body_pos_ = MatX<double>::Zero(3 * nb, n);
-    body_quat_ = MatX<double>::Zero(4 * nb, n);
-    contact_ = MatX<double>::Zero(3 * nb, n);
-    time_ = VecX<double>::Zero(n);
+    resize_readback(n, nj, nb);
+    applied_ = MatX<double>::Zero(nj, n);
     for (Index e = 0; e < n; ++e) {
       mj_forward(models_[std::size_t(e)], datas_[std::size_t(e)]);
       publish(e);

@@ -4,4 +4,5 @@
 #include <wmloco/env/concepts.hpp>
 #include <wmloco/env/config.hpp>
 #include <wmloco/env/interface.hpp>
+#include <wmloco/env/readback.hpp>
 #include <wmloco/env/task.hpp>

@@ -13,6 +13,7 @@
 #include <wmloco/core/geometry.hpp>
 #include <wmloco/core/thread_pool.hpp>
 #include <wmloco/env/concepts.hpp>
+#include <wmloco/env/readback.hpp>
 #include <wmloco/sim/g1.hpp>
 #include <wmloco/sim/model.hpp>
 #include <wmloco/sim/pd.hpp>
@@ -27,7 +28,7 @@ struct ReferenceSimConfig {
   int threads = 1;      ///< worker threads including the caller
 };
 
-class ReferenceSim {
+class ReferenceSim : public env::SimReadback {
  public:
   /// Friction, added base mass and pushes are all supported.
   static constexpr env::SimCapabilities capabilities{true, true, true};
@@ -56,21 +57,8 @@ class ReferenceSim {
     for (std::size_t e = 0; e < n; ++e) datas_.emplace_back(model);
     friction_.assign(n, 1.0);
     friction_set_.assign(n, 0);
-    blown_.assign(n, 0);
     const Index nb = model.body_count(), ne = cfg.num_envs;
-    base_pos_ = MatX<double>::Zero(3, ne);
-    base_quat_ = MatX<double>::Zero(4, ne);
-    lin_world_ = MatX<double>::Zero(3, ne);
-    ang_world_ = MatX<double>::Zero(3, ne);
-    lin_base_ = MatX<double>::Zero(3, ne);
-    ang_base_ = MatX<double>::Zero(3, ne);
-    joint_pos_ = MatX<double>::Zero(nj, ne);
-    joint_vel_ = MatX<double>::Zero(nj, ne);
-    joint_torque_ = MatX<double>::Zero(nj, ne);
-    body_pos_ = MatX<double>::Zero(3 * nb, ne);
-    body_quat_ = MatX<double>::Zero(4 * nb, ne);
-    contact_ = MatX<double>::Zero(3 * nb, ne);
-    time_ = VecX<double>::Zero(ne);
+    resize_readback(ne, nj, nb);
     applied_ = MatX<double>::Zero(nj, ne);
     for (Index e = 0; e < ne; ++e) publish(e);
   }
@@ -175,21 +163,6 @@ class ReferenceSim {
     publish(env);
   }
 
-  const MatX<double>& base_position() const { return base_pos_; }
-  const MatX<double>& base_orientation() const { return base_quat_; }
-  const MatX<double>& base_lin_vel_world() const { return lin_world_; }
-  const MatX<double>& base_ang_vel_world() const { return ang_world_; }
-  const MatX<double>& base_lin_vel_base() const { return lin_base_; }
-  const MatX<double>& base_ang_vel_base() const { return ang_base_; }
-  const MatX<double>& joint_pos() const { return joint_pos_; }
-  const MatX<double>& joint_vel() const { return joint_vel_; }
-  const MatX<double>& joint_torque() const { return joint_torque_; }
-  const MatX<double>& body_positions() const { return body_pos_; }
-  const MatX<double>& body_orientations() const { return body_quat_; }
-  const MatX<double>& contact_forces() const { return contact_; }
-  const VecX<double>& time() const { return time_; }
-  std::span<const std::uint8_t> blown_up() const { return blown_; }
-
   /// The complete mutable state (see core/state_file.hpp): every env's configuration,
   /// velocities, time, warm start, randomised friction and base mass, the blow-up flags and the
   /// read-backs (a blown-up env keeps its last good read-back, which its state cannot give).
@@ -197,21 +170,8 @@ class ReferenceSim {
   void state_fields(Archive& a) {
     a.field("sim/friction", friction_);
     a.field("sim/friction_set", friction_set_);
-    a.field("sim/blown", blown_);
-    a.field("sim/base_pos", base_pos_);
-    a.field("sim/base_quat", base_quat_);
-    a.field("sim/lin_world", lin_world_);
-    a.field("sim/ang_world", ang_world_);
-    a.field("sim/lin_base", lin_base_);
-    a.field("sim/ang_base", ang_base_);
-    a.field("sim/joint_pos", joint_pos_);
-    a.field("sim/joint_vel", joint_vel_);
-    a.field("sim/joint_torque", joint_torque_);
-    a.field("sim/body_pos", body_pos_);
-    a.field("sim/body_quat", body_quat_);
-    a.field("sim/contact", contact_);
+    readback_fields(a);
     a.field("sim/applied", applied_);
-    a.field("sim/time", time_);
     std::vector<int> warm_pairs;  // (geom, box) of the warm-start contacts
     for (std::size_t e = 0; e < datas_.size(); ++e) {
       Data& d = datas_[e];
@@ -250,12 +210,9 @@ class ReferenceSim {
   std::vector<Model> models_;
   std::vector<Data> datas_;
   std::vector<double> friction_;
-  std::vector<std::uint8_t> friction_set_, blown_;
+  std::vector<std::uint8_t> friction_set_;
   BoxTerrain terrain_;
-  MatX<double> base_pos_, base_quat_, lin_world_, ang_world_, lin_base_, ang_base_;
-  MatX<double> joint_pos_, joint_vel_, joint_torque_, body_pos_, body_quat_, contact_;
-  MatX<double> applied_;
-  VecX<double> time_;
+  MatX<double> applied_;  ///< torques of the last step (the read-back's joint_torque source)
 
   void check_env(Index env, const char* what) const {
     WMLOCO_REQUIRE(env >= 0 && env < num_envs(), "ReferenceSim::", what, ": env ", env,
