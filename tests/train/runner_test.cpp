@@ -137,21 +137,19 @@ amp::MotionLibrary plane_library() {
   return lib;
 }
 
-}  // namespace
-
-TEST_CASE("a resumed run continues exactly: 4 iterations = 2 + resume + 2", "[train][resume]") {
-  const auto dir = (std::filesystem::temp_directory_path() / "wmloco_train_resume").string();
+// 4 iterations straight against the same run stopped at iteration 2 (its checkpoint) and
+// resumed in a new process: the weights, the step count and the actor's memory must agree
+void check_resume_is_exact(const std::string& name, const agent::Config& a_cfg) {
+  const auto dir = (std::filesystem::temp_directory_path() / name).string();
   std::filesystem::remove_all(dir);
   train::Config cfg;
   cfg.iterations = 4;
   cfg.run_dir = dir;
   cfg.save_interval = 2;
-  const auto a_cfg = small_agent(agent::Method::wmloco);
   PlaneEnv straight_env(16);
   train::Runner straight(cfg, a_cfg, straight_env, plane_library());
   std::vector<std::int64_t> straight_steps, resumed_steps;
   straight.run([&](const train::IterationLog& l) { straight_steps.push_back(l.env_steps); });
-  // the same run stopped at iteration 2 (its checkpoint) and resumed in a new process
   auto half = cfg;
   half.iterations = 2;
   half.run_dir = dir + "/half";
@@ -164,48 +162,32 @@ TEST_CASE("a resumed run continues exactly: 4 iterations = 2 + resume + 2", "[tr
   train::Runner resumed(rest, a_cfg, resumed_env, plane_library());
   resumed.load(half.run_dir + "/checkpoint");
   CHECK(resumed.iteration() == 2);
+  CHECK(resumed.trainer().actor.step == first.trainer().actor.step);
   resumed.run([&](const train::IterationLog& l) { resumed_steps.push_back(l.env_steps); });
   CHECK(resumed.iteration() == 4);
   // the step count continues too
   REQUIRE(resumed_steps.size() == 2);
   CHECK(resumed_steps == std::vector<std::int64_t>(straight_steps.begin() + 2, straight_steps.end()));
+  CHECK(resumed.trainer().actor.step == straight.trainer().actor.step);
+  CHECK(resumed.trainer().actor.action_history == straight.trainer().actor.action_history);
   CHECK(resumed.model().arena.values() == straight.model().arena.values());
   CHECK(resumed.model().amp_arena.values() == straight.model().amp_arena.values());
   std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+
+TEST_CASE("a resumed run continues exactly: 4 iterations = 2 + resume + 2", "[train][resume]") {
+  check_resume_is_exact("wmloco_train_resume", small_agent(agent::Method::wmloco));
 }
 
 TEST_CASE("a slower world model (rssm.interval 5) resumes exactly too: the phase continues",
           "[train][resume][interval]") {
   // 24 steps per rollout: the resume at iteration 2 falls at phase 48 % 5 = 3, with episodes
   // (horizon 30) restarting mid-interval
-  const auto dir = (std::filesystem::temp_directory_path() / "wmloco_train_resume_5").string();
-  std::filesystem::remove_all(dir);
-  train::Config cfg;
-  cfg.iterations = 4;
-  cfg.run_dir = dir;
-  cfg.save_interval = 2;
   auto a_cfg = small_agent(agent::Method::wmloco);
   a_cfg.world_model.interval = 5;
-  PlaneEnv straight_env(16);
-  train::Runner straight(cfg, a_cfg, straight_env, plane_library());
-  straight.run([](const train::IterationLog&) {});
-  auto half = cfg;
-  half.iterations = 2;
-  half.run_dir = dir + "/half";
-  PlaneEnv first_env(16);
-  train::Runner first(half, a_cfg, first_env, plane_library());
-  first.run([](const train::IterationLog&) {});
-  PlaneEnv resumed_env(16);
-  auto rest = cfg;
-  rest.run_dir = dir + "/rest";
-  train::Runner resumed(rest, a_cfg, resumed_env, plane_library());
-  resumed.load(half.run_dir + "/checkpoint");
-  CHECK(resumed.trainer().actor.step == 48);
-  resumed.run([](const train::IterationLog&) {});
-  CHECK(resumed.trainer().actor.step == straight.trainer().actor.step);
-  CHECK(resumed.trainer().actor.action_history == straight.trainer().actor.action_history);
-  CHECK(resumed.model().arena.values() == straight.model().arena.values());
-  std::filesystem::remove_all(dir);
+  check_resume_is_exact("wmloco_train_resume_5", a_cfg);
 }
 
 TEST_CASE("the runner trains both methods from the same code and logs every term",
