@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include "box_world.hpp"
+#include <wmloco/core/rng.hpp>
 #include <wmloco/sensors/depth_camera.hpp>
 #include <wmloco/sensors/foot_points.hpp>
 #include <wmloco/sensors/foot_zones.hpp>
@@ -43,6 +44,49 @@ TEST_CASE("depth over generated terrain equals a brute-force cast over the same 
     CHECK((fast - ref).cwiseAbs().maxCoeff() < 1e-9);
     // the obstacle shows up: some envs see a pit (no return) or a step (a nearer surface)
     CHECK(fast.maxCoeff() - fast.minCoeff() > 0.1);
+  }
+}
+
+TEMPLATE_TEST_CASE("the box-by-box render equals one ray cast per pixel from any pose",
+                   "[sensors][terrain]", float, double) {
+  using S = TestType;
+  using P = core::Pose<S>;
+  // the 10 × 4 training grid (flat, stairs, gap, stones): boxes across many index cells
+  const auto world = terrain::make_grid_world(terrain::WorldConfig<S>{}, terrain::Split::train, 7);
+  const test::BoxWorld<S> brute{world.boxes()};
+  core::Rng rng(11);
+  std::vector<P> torsos;
+  const auto& b = world.index().bounds();
+  for (int i = 0; i < 300; ++i) {
+    // anywhere over the grid and a little beyond it, any attitude, from inside the terrain
+    // (the camera in a box) to 2 m above it
+    const S x = rng.uniform(b.lo.x() - S(1), b.hi.x() + S(1));
+    const S y = rng.uniform(b.lo.y() - S(1), b.hi.y() + S(1));
+    const S ground = std::max(S(0), world.height_at(x, y));
+    const S z = ground + rng.uniform(S(-0.6), S(2));
+    torsos.push_back({{x, y, z},
+                      core::quat_from_rpy(rng.uniform(S(-1), S(1)), rng.uniform(S(-1.5), S(1.5)),
+                                          rng.uniform(S(-3.2), S(3.2)))});
+  }
+  for (const auto near_hits : {sensors::NearHits::ignore, sensors::NearHits::clip}) {
+    sensors::DepthCameraConfig<S> config;
+    config.near_hits = near_hits;
+    const sensors::DepthCamera<S> cam(config);
+    core::ThreadPool pool(2);
+    const Index n = Index(torsos.size());
+    const std::span<const P> poses(torsos);
+    MatX<S> fast(cam.full_pixels(), n), ref(cam.full_pixels(), n);
+    sensors::render_full(cam, world, poses, fast, pool);
+    sensors::render_full(cam, brute, poses, ref, pool);
+    const Index differ = ((fast - ref).array().abs() > S(1e-5)).count();
+    CHECK(differ == 0);
+    MatX<S> crop(cam.crop_pixels(), n), crop_ref(cam.crop_pixels(), n);
+    sensors::render(cam, world, poses, crop, pool);
+    sensors::crop(cam, ref, crop_ref);
+    CHECK(((crop - crop_ref).array().abs() > S(1e-5)).count() == 0);
+    // the poses cover hits, misses and near hits
+    CHECK((ref.array() == S(1)).count() > ref.size() / 20);
+    CHECK((ref.array() < S(0.5)).count() > ref.size() / 20);
   }
 }
 

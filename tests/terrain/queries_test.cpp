@@ -110,6 +110,30 @@ TEST_CASE("spatial index equals brute force on random rays and points", "[terrai
   }
 }
 
+TEST_CASE("a rectangle query visits each overlapping box exactly once", "[terrain][index]") {
+  using S = double;
+  core::Rng rng(8);
+  const auto boxes = random_boxes<S>(150, rng);
+  for (const double cell : {0.13, 0.5, 3.0}) {
+    const BoxIndex<S> idx(boxes, cell);
+    for (int i = 0; i < 200; ++i) {
+      const S x0 = rng.uniform<S>(-3, 12), y0 = rng.uniform<S>(-3, 12);
+      const S x1 = x0 + rng.uniform<S>(0, 6), y1 = y0 + rng.uniform<S>(0, 6);
+      std::vector<int> visits(boxes.size(), 0), listed(boxes.size(), 0);
+      idx.visit_rect_unique(x0, x1, y0, y1, [&](int id, const auto&) { ++visits[std::size_t(id)]; });
+      idx.visit_rect_ids(x0, x1, y0, y1, [&](int id, const auto&) { listed[std::size_t(id)] = 1; });
+      INFO("cell " << cell << " rect " << i);
+      for (std::size_t k = 0; k < boxes.size(); ++k) {
+        CHECK(visits[k] == listed[k]);
+        // every box that overlaps the rectangle is among them
+        const auto& b = boxes[k];
+        if (b.lo.x() <= x1 && b.hi.x() >= x0 && b.lo.y() <= y1 && b.hi.y() >= y0)
+          CHECK(visits[k] == 1);
+      }
+    }
+  }
+}
+
 TEST_CASE("ray hits lie on the surface and nothing is crossed before", "[terrain][index]") {
   using S = double;
   const World<S> w = test_world<S>(8);

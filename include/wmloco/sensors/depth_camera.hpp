@@ -28,6 +28,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numbers>
 #include <span>
 #include <type_traits>
@@ -40,6 +41,7 @@
 #include <wmloco/core/thread_pool.hpp>
 #include <wmloco/sensors/history.hpp>
 #include <wmloco/terrain/concepts.hpp>
+#include <wmloco/terrain/index.hpp>
 
 namespace wmloco::sensors {
 
@@ -129,32 +131,141 @@ class DepthCamera {
 
   /// Renders the window [u0, u0 + w) × [v0, v0 + h) of the full image seen from the camera
   /// pose `camera` (world frame) into `out` (h·w values, row-major). `rng` is used only when
-  /// noise is on.
+  /// noise is on. A world with a box index (`terrain::BoxIndexed`) is rendered box by box
+  /// (`first_hits_by_box`), any other by one ray cast per pixel; both give the same image.
   template <class World>
   requires terrain::RayCastable<World, S>
   void render_window(const World& world, const core::Pose<S>& camera, int u0, int v0, int w, int h,
                      S* out, core::Rng* rng) const {
     const Config& c = config_;
-    const S scale = c.normalise ? S(1) / c.far : S(1);
-    core::Ray<S> ray{camera.position, Vec3<S>::UnitX()};
-    for (int v = v0; v < v0 + h; ++v)
-      for (int u = u0; u < u0 + w; ++u) {
-        ray.direction =
-            camera.rotation * directions_[std::size_t(v) * std::size_t(c.width) + std::size_t(u)];
-        S d = static_cast<S>(world.raycast(ray, c.far));
-        if (!(d <= c.far)) {
-          d = c.far;  // a miss (+inf)
-        } else if (d < c.near) {
-          d = c.near_hits == NearHits::ignore ? c.far : c.near;
-        } else if (c.noise_std > 0) {
-          d += c.noise_std * rng->template normal<S>();
+    const Mat3<S> rotation = camera.rotation.toRotationMatrix();
+    if constexpr (terrain::BoxIndexed<World, S>) {
+      first_hits_by_box(world.index(), camera.position, rotation, u0, v0, w, h, out);
+    } else {
+      core::Ray<S> ray{camera.position, Vec3<S>::UnitX()};
+      for (int v = v0; v < v0 + h; ++v)
+        for (int u = u0; u < u0 + w; ++u) {
+          ray.direction = world_direction(rotation, u, v);
+          out[(v - v0) * w + (u - u0)] = static_cast<S>(world.raycast(ray, c.far));
         }
-        d = std::clamp(d, c.near, c.far);
-        *out++ = d * scale;
+    }
+    const S scale = c.normalise ? S(1) / c.far : S(1);
+    for (S* p = out; p != out + std::ptrdiff_t(w) * h; ++p) {
+      S d = *p;
+      if (!(d <= c.far)) {
+        d = c.far;  // a miss (+inf)
+      } else if (d < c.near) {
+        d = c.near_hits == NearHits::ignore ? c.far : c.near;
+      } else if (c.noise_std > 0) {
+        d += c.noise_std * rng->template normal<S>();
       }
+      d = std::clamp(d, c.near, c.far);
+      *p = d * scale;
+    }
+  }
+
+  /// The first-hit parameter t ∈ [0, far] (+∞ for none) of the ray through every pixel of the
+  /// window, from the boxes of `index` (`o`, `rotation`: the camera's world pose; `t`: h·w values,
+  /// row-major). The boxes in the view volume are gathered once; each is slab-tested against the
+  /// pixels of its screen rectangle only, eight pixels at a time. Per pixel and box this is the
+  /// arithmetic of `BoxIndex::raycast` on the same ray, so the result is the same, at a cost
+  /// that follows the boxes' screen area instead of every ray walking the grid.
+  void first_hits_by_box(const terrain::BoxIndex<S>& index, const Vec3<S>& o,
+                         const Mat3<S>& rotation, int u0, int v0, int w, int h, S* t) const {
+    using Lanes = typename terrain::BoxIndex<S>::Lanes;
+    constexpr int L = terrain::BoxIndex<S>::lanes;
+    constexpr S inf = std::numeric_limits<S>::infinity();
+    const S far = config_.far;
+    const int groups = (w + L - 1) / L;  // lane groups per window row
+    // per row and group: the inverse direction x, y, z and the best t so far; padding lanes
+    // repeat the row's last pixel
+    thread_local std::vector<Lanes> lanes;
+    lanes.resize(std::size_t(h) * std::size_t(groups) * 4);
+    for (int r = 0; r < h; ++r)
+      for (int g = 0; g < groups; ++g) {
+        Lanes* q = &lanes[(std::size_t(r) * std::size_t(groups) + std::size_t(g)) * 4];
+        for (int l = 0; l < L; ++l) {
+          const Vec3<S> d = world_direction(rotation, u0 + std::min(g * L + l, w - 1), v0 + r);
+          for (int a = 0; a < 3; ++a) q[a][l] = S(1) / d[a];
+          q[3][l] = inf;
+        }
+      }
+    // the view volume's xy and z bounds: the apex and the far ends of the corner rays
+    Vec3<S> lo = o, hi = o;
+    for (const int v : {v0, v0 + h - 1})
+      for (const int u : {u0, u0 + w - 1}) {
+        const Vec3<S> p = o + far * world_direction(rotation, u, v);
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+      }
+    const Mat3<S> to_camera = rotation.transpose();
+    const S cu = S(config_.width) / 2 - S(0.5) - S(u0), cv = S(config_.height) / 2 - S(0.5) - S(v0);
+    index.visit_rect_unique(lo.x(), hi.x(), lo.y(), hi.y(), [&](int, const auto& b) {
+      if (b.hi[2] < lo.z() || b.lo[2] > hi.z()) return;
+      // the corners in the camera frame: x is the z-depth, and the ray of window pixel u passes
+      // through a point with −y/x = (u − cu) / fx (v: −z/x = (v − cv) / fy)
+      S x_min = inf, x_max = -inf, pu_min = inf, pu_max = -inf, pv_min = inf, pv_max = -inf;
+      bool in_front = true;
+      for (int k = 0; k < 8; ++k) {
+        const Vec3<S> c = to_camera * Vec3<S>((k & 1 ? b.hi[0] : b.lo[0]) - o.x(),
+                                              (k & 2 ? b.hi[1] : b.lo[1]) - o.y(),
+                                              (k & 4 ? b.hi[2] : b.lo[2]) - o.z());
+        x_min = std::min(x_min, c.x());
+        x_max = std::max(x_max, c.x());
+        if (c.x() > S(1e-4)) {
+          pu_min = std::min(pu_min, -c.y() / c.x());
+          pu_max = std::max(pu_max, -c.y() / c.x());
+          pv_min = std::min(pv_min, -c.z() / c.x());
+          pv_max = std::max(pv_max, -c.z() / c.x());
+        } else {
+          in_front = false;  // the box reaches the camera plane: every pixel may see it
+        }
+      }
+      if (x_min > far * S(1 + 1e-6) || x_max < S(0)) return;  // past the far plane or behind
+      int ua = 0, ub = w - 1, va = 0, vb = h - 1;
+      if (in_front) {  // the box's screen rectangle, one pixel wider each side for rounding
+        ua = clamp_pixel(std::ceil(cu + fx_ * pu_min) - 1, w);
+        ub = clamp_pixel(std::floor(cu + fx_ * pu_max) + 1, w);
+        va = clamp_pixel(std::ceil(cv + fy_ * pv_min) - 1, h);
+        vb = clamp_pixel(std::floor(cv + fy_ * pv_max) + 1, h);
+        if (ub < 0 || ua >= w || vb < 0 || va >= h) return;
+        ua = std::max(ua, 0), ub = std::min(ub, w - 1), va = std::max(va, 0),
+        vb = std::min(vb, h - 1);
+      }
+      const S near_rel[3] = {b.lo[0] - o.x(), b.lo[1] - o.y(), b.lo[2] - o.z()};
+      const S far_rel[3] = {b.hi[0] - o.x(), b.hi[1] - o.y(), b.hi[2] - o.z()};
+      const Lanes zero = Lanes{} + S(0), far_lanes = zero + far;
+      for (int r = va; r <= vb; ++r)
+        for (int g = ua / L; g <= ub / L; ++g) {
+          Lanes* q = &lanes[(std::size_t(r) * std::size_t(groups) + std::size_t(g)) * 4];
+          // BoxIndex::raycast's slab test with the planes ordered per lane (the lanes' rays
+          // differ in sign); NaN (0·∞) loses every comparison and keeps the running bound
+          Lanes t_lo = zero, t_hi = q[3] < far_lanes ? q[3] : far_lanes;
+          for (int a = 0; a < 3; ++a) {
+            const Lanes t0 = near_rel[a] * q[a], t1 = far_rel[a] * q[a];
+            const Lanes tn = t0 > t1 ? t1 : t0, tf = t0 > t1 ? t0 : t1;
+            t_lo = tn > t_lo ? tn : t_lo;
+            t_hi = tf < t_hi ? tf : t_hi;
+          }
+          q[3] = t_lo <= t_hi ? t_lo : q[3];
+        }
+    });
+    for (int r = 0; r < h; ++r)
+      for (int u = 0; u < w; ++u)
+        t[r * w + u] =
+            lanes[(std::size_t(r) * std::size_t(groups) + std::size_t(u / L)) * 4 + 3][u % L];
   }
 
  private:
+  // world-frame direction of pixel (u, v)'s ray for a camera rotation (both render paths use it,
+  // so both cast the same rays)
+  Vec3<S> world_direction(const Mat3<S>& rotation, int u, int v) const {
+    return rotation * directions_[std::size_t(v) * std::size_t(config_.width) + std::size_t(u)];
+  }
+  // a pixel coordinate clamped to [−1, n] before the cast (huge or infinite values must not
+  // overflow int)
+  static int clamp_pixel(S f, int n) { return f >= 0 ? (f < S(n) ? static_cast<int>(f) : n) : -1; }
+
   Config config_;
   S fx_ = 0, fy_ = 0;
   core::Pose<S> mount_;

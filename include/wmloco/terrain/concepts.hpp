@@ -1,10 +1,13 @@
 #pragma once
-/// \file What sensors and simulators ask of a terrain: ray casts and height queries. The
-/// terrain module's world type satisfies both; tests may use any small type that does.
+/// \file What sensors and simulators ask of a terrain: ray casts and height queries, and
+/// optionally the box index behind them (sensors take faster paths through it). The terrain
+/// module's world type satisfies all three; tests may use any small type that satisfies the
+/// first two.
 
 #include <concepts>
 
 #include <wmloco/core/geometry.hpp>
+#include <wmloco/terrain/index.hpp>
 
 namespace wmloco::terrain {
 
@@ -19,6 +22,13 @@ concept RayCastable = Scalar<S> && requires(const W& w, const core::Ray<S>& ray,
 template <class W, class S>
 concept HeightQueryable = Scalar<S> && requires(const W& w, S x, S y) {
   { w.height_at(x, y) } -> std::convertible_to<S>;
+};
+
+/// `w.index()`: the `BoxIndex` over every solid of the world, for queries that gather boxes
+/// (the depth camera renders box by box through it); `raycast` must agree with it.
+template <class W, class S>
+concept BoxIndexed = Scalar<S> && requires(const W& w) {
+  { w.index() } -> std::same_as<const BoxIndex<S>&>;
 };
 
 }  // namespace wmloco::terrain

@@ -23,8 +23,7 @@ namespace detail {
 
 // the slab test in the form the hot loop wants: NaN from 0·∞ keeps the running bound
 template <Scalar S>
-inline bool slab_hit(const S* lo, const S* hi, const S* o, const S* inv, S t_lo, S t_hi,
-                     S& t_hit) {
+inline bool slab_hit(const S* lo, const S* hi, const S* o, const S* inv, S t_lo, S t_hi, S& t_hit) {
   for (int a = 0; a < 3; ++a) {
     S t0 = (lo[a] - o[a]) * inv[a];
     S t1 = (hi[a] - o[a]) * inv[a];
@@ -58,8 +57,7 @@ template <Scalar S>
 S brute_height_at(const std::vector<core::Aabb<S>>& boxes, S x, S y) {
   S h = -std::numeric_limits<S>::infinity();
   for (const auto& b : boxes) {
-    if (x >= b.lo.x() && x <= b.hi.x() && y >= b.lo.y() && y <= b.hi.y())
-      h = std::max(h, b.hi.z());
+    if (x >= b.lo.x() && x <= b.hi.x() && y >= b.lo.y() && y <= b.hi.y()) h = std::max(h, b.hi.z());
   }
   return h;
 }
@@ -109,8 +107,8 @@ class BoxIndex {
   BoxIndex(const std::vector<core::Aabb<S>>& boxes, S cell_size) { build(boxes, cell_size); }
 
   void build(const std::vector<core::Aabb<S>>& boxes, S cell_size) {
-    WMLOCO_REQUIRE(cell_size > 0 && std::isfinite(cell_size),
-                   "index cell_size must be > 0, got ", cell_size);
+    WMLOCO_REQUIRE(cell_size > 0 && std::isfinite(cell_size), "index cell_size must be > 0, got ",
+                   cell_size);
     bounds_ = core::Aabb<S>::empty();
     for (std::size_t i = 0; i < boxes.size(); ++i) {
       const auto& b = boxes[i];
@@ -312,7 +310,7 @@ class BoxIndex {
     if (!p.allFinite()) return std::numeric_limits<S>::quiet_NaN();
     const S reach = (bounds_.size().template head<2>()).norm() +
                     (p.template head<2>() - bounds_.center().template head<2>()).norm();
-    for (S r = cell_; ; r *= 2) {
+    for (S r = cell_;; r *= 2) {
       best = std::numeric_limits<S>::infinity();
       visit_rect(p.x() - r, p.x() + r, p.y() - r, p.y() + r, [&](const Packed& b) {
         core::Aabb<S> a{Vec3<S>(b.lo[0], b.lo[1], b.lo[2]), Vec3<S>(b.hi[0], b.hi[1], b.hi[2])};
@@ -333,19 +331,21 @@ class BoxIndex {
   /// `build`.
   template <class Fn>
   void visit_rect_ids(S x0, S x1, S y0, S y1, Fn&& fn) const {
-    if (num_boxes_ == 0) return;
-    const int ix0 = std::max(0, cell_index(x0, origin_.x()));
-    const int ix1 = std::min(nx_ - 1, cell_index(x1, origin_.x()));
-    const int iy0 = std::max(0, cell_index(y0, origin_.y()));
-    const int iy1 = std::min(ny_ - 1, cell_index(y1, origin_.y()));
-    for (int iy = iy0; iy <= iy1; ++iy) {
-      for (int ix = ix0; ix <= ix1; ++ix) {
-        const std::size_t c = static_cast<std::size_t>(iy) * static_cast<std::size_t>(nx_) +
-                              static_cast<std::size_t>(ix);
-        for (int k = start_[c]; k < start_[c + 1]; ++k)
-          fn(ids_[static_cast<std::size_t>(k)], packed_[static_cast<std::size_t>(k)]);
-      }
-    }
+    visit_rect_cells(x0, x1, y0, y1, [&](int, int, int k) {
+      fn(ids_[static_cast<std::size_t>(k)], packed_[static_cast<std::size_t>(k)]);
+    });
+  }
+
+  /// As `visit_rect_ids`, each box once: a box listed in several of the cells is visited from
+  /// the first of them (lowest x, then lowest y) inside the rectangle.
+  template <class Fn>
+  void visit_rect_unique(S x0, S x1, S y0, S y1, Fn&& fn) const {
+    const int ix0 = cell_index(x0, origin_.x()), iy0 = cell_index(y0, origin_.y());
+    visit_rect_cells(x0, x1, y0, y1, [&](int ix, int iy, int k) {
+      const Packed& b = packed_[static_cast<std::size_t>(k)];
+      if (ix == std::max(ix0, first_cell_x(b.lo[0])) && iy == std::max(iy0, first_cell_y(b.lo[1])))
+        fn(ids_[static_cast<std::size_t>(k)], b);
+    });
   }
 
  private:
@@ -359,21 +359,44 @@ class BoxIndex {
     const int n = std::max(nx_, ny_);
     return f >= 0 ? (f < S(n) ? static_cast<int>(f) : n) : -1;
   }
+  // fn(ix, iy, k) for each packed entry k of each cell (ix, iy) overlapping the rectangle
+  template <class Fn>
+  void visit_rect_cells(S x0, S x1, S y0, S y1, Fn&& fn) const {
+    if (num_boxes_ == 0) return;
+    const int ix0 = std::max(0, cell_index(x0, origin_.x()));
+    const int ix1 = std::min(nx_ - 1, cell_index(x1, origin_.x()));
+    const int iy0 = std::max(0, cell_index(y0, origin_.y()));
+    const int iy1 = std::min(ny_ - 1, cell_index(y1, origin_.y()));
+    for (int iy = iy0; iy <= iy1; ++iy) {
+      for (int ix = ix0; ix <= ix1; ++ix) {
+        const std::size_t c = static_cast<std::size_t>(iy) * static_cast<std::size_t>(nx_) +
+                              static_cast<std::size_t>(ix);
+        for (int k = start_[c]; k < start_[c + 1]; ++k) fn(ix, iy, k);
+      }
+    }
+  }
   long cell_of(S x, S y) const {
     if (num_boxes_ == 0) return -1;
     const int ix = cell_index(x, origin_.x()), iy = cell_index(y, origin_.y());
     if (ix < 0 || ix >= nx_ || iy < 0 || iy >= ny_) return -1;
     return long(iy) * nx_ + ix;
   }
+  // the first cell (x, then y) a box with these low xy corners is binned into; a little
+  // padding: a DDA that rounds past a cell corner still meets the box
+  int first_cell_x(S lo_x) const {
+    return std::max(0, cell_index(lo_x - cell_ * S(1e-3), origin_.x()));
+  }
+  int first_cell_y(S lo_y) const {
+    return std::max(0, cell_index(lo_y - cell_ * S(1e-3), origin_.y()));
+  }
   template <class Fn>
   void for_cells(const std::vector<core::Aabb<S>>& boxes, Fn&& fn) const {
     for (std::size_t i = 0; i < boxes.size(); ++i) {
       const auto& b = boxes[i];
-      // a little padding: a DDA that rounds past a cell corner still meets the box
       const S pad = cell_ * S(1e-3);
-      const int ix0 = std::max(0, cell_index(b.lo.x() - pad, origin_.x()));
+      const int ix0 = first_cell_x(b.lo.x());
       const int ix1 = std::min(nx_ - 1, cell_index(b.hi.x() + pad, origin_.x()));
-      const int iy0 = std::max(0, cell_index(b.lo.y() - pad, origin_.y()));
+      const int iy0 = first_cell_y(b.lo.y());
       const int iy1 = std::min(ny_ - 1, cell_index(b.hi.y() + pad, origin_.y()));
       for (int iy = iy0; iy <= iy1; ++iy) {
         for (int ix = ix0; ix <= ix1; ++ix) {
