@@ -100,6 +100,11 @@ int run(int argc, char** argv) {
                        "tiers to evaluate");
   s.add("eval.episodes", episodes, "episodes kept per (terrain, tier); the paper: >= 50");
   s.add("eval.envs", envs, "parallel eval envs (0: min(env.num_envs, episodes))");
+  eval::ProtocolConfig protocol;
+  s.add("eval.illegal_min_points", protocol.illegal_min_points,
+        "foot points in risers / gaps / off stone tops (both feet) that make a step illegal");
+  s.add("eval.illegal_needs_contact", protocol.illegal_needs_contact,
+        "count a foot's illegal points only while it is in contact");
 
   const std::string run_dir = examples::load_run_config(argc, argv, s);
   std::vector<std::string> switches;
@@ -118,7 +123,6 @@ int run(int argc, char** argv) {
                  "checkpoint/)");
   WMLOCO_REQUIRE(envs >= 0, "eval.envs must be >= 0, got ", envs);
 
-  eval::ProtocolConfig protocol;
   protocol.episodes = episodes;
   std::string dir = c.train.run_dir;
   if (smoke) {  // seconds: a tiny untrained model through the save/load path, 2 short episodes
@@ -153,9 +157,11 @@ int run(int argc, char** argv) {
   write(out + "/main.csv", eval::main_table_csv(cells));
   write(out + "/stairs_gait.md", gait_md);
   write(out + "/stairs_gait.csv", eval::gait_table_csv(cells));
+  write(out + "/episodes.csv", eval::episodes_csv(cells));
   std::cout << "\nTable main (ours beside the paper's)\n\n"
             << main_md << "\nTable stairs-gait (ours beside the paper's)\n\n"
-            << gait_md << "\nwritten: " << out << "/{main,stairs_gait}.{md,csv}\n";
+            << gait_md << "\nwritten: " << out
+            << "/{main,stairs_gait}.{md,csv} and episodes.csv (one row per episode)\n";
   if (smoke) std::filesystem::remove_all(dir);
   return 0;
 }

@@ -486,7 +486,7 @@ TEST_CASE("reward inputs: a foot on a stair tread fills that tread's ratio", "[e
     CHECK(in.foot_support_ratio(f, 0) > 0.9);
   }
   CHECK(in.riser_points(0, 0) == 0);
-  CHECK(r.info.illegal_foot_points(0) == 0);
+  CHECK(r.info.illegal_foot_points.col(0).sum() == 0);
 }
 
 TEST_CASE("privileged heights on flat ground are clip(z - 0.5) * 5", "[env]") {

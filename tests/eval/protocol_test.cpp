@@ -42,14 +42,14 @@ Script cross_at(double t_cross) {
           }};
 }
 
-// walks at `speed` (0.5 m/s: the goal 10 m ahead at 20 s); `points` illegal foot points at
-// step `illegal_step`
+// walks at `speed` (0.5 m/s: the goal 10 m ahead at 20 s); `points` illegal foot points of the
+// left foot at step `illegal_step`
 Script illegal_then(int illegal_step, double points, int steps, Termination end,
                     double speed = 0.5) {
   return {steps, end, [=](int k, StepSample& s) {
             s.base_x = speed * s.episode_time;
             s.goal_distance = s.base_x - 10;
-            if (k == illegal_step) s.illegal_foot_points = points;
+            if (k == illegal_step) s.illegal_foot_points[0] = points;
           }};
 }
 
@@ -125,6 +125,47 @@ TEST_CASE("an illegal foothold precedes other failures but not success", "[eval]
   ProtocolConfig strict = one_episode();
   strict.illegal_min_points = 4;
   CHECK(run_one(illegal_then(99, 3, 200, Termination::fall), strict).outcome == Outcome::fall);
+}
+
+TEST_CASE("illegal footholds are counted per foot; the threshold applies to both feet together",
+          "[eval]") {
+  // left foot alone at step 99, right alone at 120, both at 130 (2 points each)
+  const Script feet{200, Termination::fall, [](int k, StepSample& s) {
+                      s.base_x = 0.5 * s.episode_time;
+                      s.goal_distance = s.base_x - 10;
+                      if (k == 99 || k == 130) s.illegal_foot_points[0] = 2;
+                      if (k == 120 || k == 130) s.illegal_foot_points[1] = 2;
+                    }};
+  const EpisodeRecord r = run_one(feet);
+  CHECK(r.outcome == Outcome::illegal_foothold);
+  CHECK(r.illegal_steps == 3);
+  CHECK(r.illegal_steps_by_foot[0] == 2);
+  CHECK(r.illegal_steps_by_foot[1] == 2);
+  CHECK(r.first_illegal_time_s == Approx(2.0));
+  // at 4 points only step 130 (2 + 2) counts
+  ProtocolConfig strict = one_episode();
+  strict.illegal_min_points = 4;
+  const EpisodeRecord s = run_one(feet, strict);
+  CHECK(s.outcome == Outcome::illegal_foothold);
+  CHECK(s.illegal_steps == 1);
+  CHECK(s.illegal_steps_by_foot[0] == 1);
+  CHECK(s.illegal_steps_by_foot[1] == 1);
+  CHECK(s.first_illegal_time_s == Approx(131 * FakeEnv::dt));
+  // needing contact: the right foot is in the air at step 120, the left in contact throughout
+  Script swing = feet;
+  const auto shape = feet.shape;
+  swing.shape = [shape](int k, StepSample& s) {
+    shape(k, s);
+    s.contact[0] = 1;
+    s.contact[1] = k == 120 ? 0 : 1;
+  };
+  ProtocolConfig contact = one_episode();
+  contact.illegal_needs_contact = true;
+  const EpisodeRecord c = run_one(swing, contact);
+  CHECK(c.illegal_steps == 2);
+  CHECK(c.illegal_steps_by_foot[0] == 2);
+  CHECK(c.illegal_steps_by_foot[1] == 1);
+  CHECK(run_one(swing).illegal_steps == 3);
 }
 
 TEST_CASE("the protocol needs at least 50 episodes unless smoke is set", "[eval]") {

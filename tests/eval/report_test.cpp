@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -106,6 +107,31 @@ TEST_CASE("Table stairs-gait in Markdown and CSV holds ours and the paper's numb
   CHECK(contains(csv, "WM-LOCO,Hard,stride_length,m,46,0.5500,0.54\n"));
   CHECK(contains(csv, "PPO,Hard,pelvis_acceleration,m/s^2,45,6.0000,9.89\n"));
   CHECK_FALSE(contains(csv, "PPO,Hard,stride_length,m,0,"));  // the gap cell is not a stair row
+}
+
+TEST_CASE("the episodes CSV has one row per episode with its record", "[eval]") {
+  std::vector<EpisodeRecord> r = records(1, 0, 0, 1, 0.5);
+  r[0].env = 3;
+  r[0].ordinal = 2;
+  r[0].end_reason = env::Termination::goal_reached;
+  r[0].end_time_s = 12.5;
+  r[0].crossing_time_s = 12.5;
+  r[0].progress_m = 6.25;
+  r[1].end_reason = env::Termination::fall;
+  r[1].end_time_s = 7;
+  r[1].first_illegal_time_s = 4;
+  r[1].illegal_steps = 5;
+  r[1].illegal_steps_by_foot[0] = 4;
+  r[1].illegal_steps_by_foot[1] = 2;
+  const std::string csv = episodes_csv(
+      {summarize({Method::wm_loco, TerrainClass::stepping_stones, Tier::hard}, r)});
+  CHECK(contains(csv, "method,terrain,tier,env,ordinal,outcome,end_reason,end_time_s,"
+                      "crossing_time_s,first_illegal_time_s,illegal_steps,illegal_steps_left,"
+                      "illegal_steps_right,progress_m,"));
+  CHECK(contains(csv, "\nWM-LOCO,stepping stones,Hard,3,2,success,goal_reached,12.500,12.500,,0,"
+                      "0,0,6.250,0.5000,4.0000,"));
+  CHECK(contains(csv, ",illegal_foothold,fall,7.000,,4.000,5,4,2,,9.0000,"));
+  CHECK(std::count(csv.begin(), csv.end(), '\n') == 3);
 }
 
 TEST_CASE("the paper's tables are stored as printed in the paper", "[eval]") {

@@ -489,7 +489,7 @@ class LocomotionTask {
     rows(info.pelvis_acceleration, 1);
     rows(info.action_rate, 1);
     rows(info.torque_ratio, 1);
-    rows(info.illegal_foot_points, 1);
+    rows(info.illegal_foot_points, 2);
     rows(info.amp_transition, 2 * (2 * j_ + 6));
     rows(info.episode_term_sums, static_cast<Index>(term_names_.size()));
     rows(info.episode_xy_tracking, 1);
@@ -746,9 +746,9 @@ class LocomotionTask {
       info.action_rate(e) = S((action_.col(e) - prev_action_.col(e)).norm());
       info.torque_ratio(e) =
           S((tau.col(e).array().abs() / in_.torque_limit.array()).mean());
-      double pit = 0;
-      for (int f = 0; f < 2; ++f) pit += in_.foot_contact(f, e) * pit_points_(f, e);
-      info.illegal_foot_points(e) = S(in_.riser_points(0, e) + pit);
+      for (int f = 0; f < 2; ++f)
+        info.illegal_foot_points(f, e) =
+            S(counts_[2 * ue + std::size_t(f)].riser + in_.foot_contact(f, e) * pit_points_(f, e));
       // scores of the curriculum (see the file comment)
       const double ex = command_(0, e) - in_.base_lin_vel(0, e);
       const double ey = command_(1, e) - in_.base_lin_vel(1, e);

@@ -28,7 +28,8 @@ struct StepSample {
   double pelvis_acceleration = 0;  ///< [m/s²]
   double action_rate = 0;          ///< ‖a_t − a_{t−1}‖
   double torque_ratio = 0;         ///< mean_j |τ_j| / τ_max,j
-  double illegal_foot_points = 0;  ///< foot points in risers, gaps or off stone tops
+  double illegal_foot_points[2] = {0, 0};  ///< per foot (left, right): points in risers, gaps
+                                          ///< or off stone tops
   bool ended = false;              ///< terminated or truncated at this step
   env::Termination reason = env::Termination::none;  ///< the env's reason when ended
 };
@@ -50,7 +51,7 @@ StepSample sample_of(const env::StepInfo<S>& info, Index j) {
   s.pelvis_acceleration = double(info.pelvis_acceleration(0, j));
   s.action_rate = double(info.action_rate(0, j));
   s.torque_ratio = double(info.torque_ratio(0, j));
-  s.illegal_foot_points = double(info.illegal_foot_points(0, j));
+  for (int f = 0; f < 2; ++f) s.illegal_foot_points[f] = double(info.illegal_foot_points(f, j));
   const auto u = static_cast<std::size_t>(j);
   s.ended = info.terminated[u] != 0 || info.truncated[u] != 0;
   s.reason = info.reason[u];
@@ -64,8 +65,9 @@ StepSample sample_of(const env::StepInfo<S>& info, Index j) {
 ///    time-out (rule 4) as of the limit.
 /// 2. Success overrides everything: the first step with `goal_distance >= 0` (or the env's
 ///    `goal_reached`) within the limit is a success, whatever happened before it.
-/// 3. Illegal foothold comes first among failures: a step with `illegal_foot_points >=
-///    illegal_min_points` (when `detect_illegal_foothold`) marks the episode; if it later fails
+/// 3. Illegal foothold comes first among failures: a step whose two feet together have
+///    `illegal_foot_points >= illegal_min_points` (with `illegal_needs_contact`, only feet in
+///    contact count) (when `detect_illegal_foothold`) marks the episode; if it later fails
 ///    in any way (fall, stuck, time-out) it is an `illegal_foothold` failure, because a foot in
 ///    a riser, off a stone or in the gap is what causes the fall that follows.
 /// 4. Otherwise the env's reason decides: fall → fall, stuck → stuck, illegal_foothold →
@@ -110,9 +112,13 @@ class EpisodeTracker {
              mass);
       return true;
     }
-    if (cfg.detect_illegal_foothold && s.illegal_foot_points >= cfg.illegal_min_points) {
+    double illegal[2];
+    for (int f = 0; f < 2; ++f)
+      illegal[f] = cfg.illegal_needs_contact && !(s.contact[f] > 0) ? 0 : s.illegal_foot_points[f];
+    if (cfg.detect_illegal_foothold && illegal[0] + illegal[1] >= cfg.illegal_min_points) {
       if (rec_.illegal_steps == 0) rec_.first_illegal_time_s = s.episode_time;
       ++rec_.illegal_steps;
+      for (int f = 0; f < 2; ++f) rec_.illegal_steps_by_foot[f] += illegal[f] > 0;
     }
     if (!s.ended) return false;
     const bool illegal_before = rec_.illegal_steps > 0;

@@ -94,6 +94,8 @@ struct ProtocolConfig {
   double time_tolerance_s = 1e-3;  ///< slack on the limit for float episode clocks [s]
   bool detect_illegal_foothold = true;  ///< classify from `illegal_foot_points` measurements
   double illegal_min_points = 1;  ///< foot points in forbidden zones that make a step illegal
+  bool illegal_needs_contact = false;  ///< count a foot's points only while it is in contact
+                                       ///< (a riser scuffed in swing is then not a foothold)
   double stuck_window_s = 5;      ///< a time-out is `stuck` if no progress in this last window
   double stuck_progress_m = 0.25; ///< progress toward the goal line that resets the window [m]
   long max_steps = 0;  ///< safety bound on env steps (0 = derived from the episodes and limit)
@@ -146,6 +148,8 @@ struct EpisodeRecord {
   double crossing_time_s = nan;        ///< first goal crossing within the limit [s] (success)
   double first_illegal_time_s = nan;   ///< first illegal-foothold step [s]
   int illegal_steps = 0;               ///< steps with an illegal foothold before the decision
+  int illegal_steps_by_foot[2] = {0, 0};  ///< of those, the steps where the left / right foot
+                                          ///< had an illegal point (both may in one step)
   double progress_m = nan;             ///< max goal_distance − first goal_distance [m]
   GaitEpisode gait;
 };

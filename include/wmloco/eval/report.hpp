@@ -40,6 +40,7 @@ struct CellSummary {
   std::array<int, outcome_count> counts{};  ///< episodes per `Outcome`
   Interval wilson;                          ///< 95 % Wilson interval on the success rate
   GaitSummary gait;
+  std::vector<EpisodeRecord> records;  ///< the episodes summarised, in the runner's order
   double success_pct() const { return 100.0 * successes / episodes; }
   int count(Outcome o) const { return counts[std::size_t(o)]; }
 };
@@ -80,6 +81,7 @@ inline CellSummary summarize(const CellKey& key, const std::vector<EpisodeRecord
   }
   c.successes = c.count(Outcome::success);
   c.wilson = wilson_interval(c.successes, c.episodes);
+  c.records = records;
   for (std::size_t m = 0; m < sum.size(); ++m)
     c.gait.mean[m] = used[m] > 0 ? sum[m] / used[m] : paper::nan;
   return c;
@@ -204,6 +206,32 @@ inline std::string main_table_csv(const std::vector<CellSummary>& cells) {
     for (Outcome o : detail::failure_columns) append(out, ",", std::to_string(c.count(o)));
     out += "\n";
   }
+  return out;
+}
+
+/// Every episode of `cells`, one CSV row each: the setting, the env and its episode ordinal, the
+/// outcome and the env's end reason, the times (empty when not reached), the illegal-foothold steps
+/// in all and per foot, the progress and the gait values.
+inline std::string episodes_csv(const std::vector<CellSummary>& cells) {
+  using detail::append;
+  using detail::csv_number;
+  std::string out =
+      "method,terrain,tier,env,ordinal,outcome,end_reason,end_time_s,crossing_time_s,"
+      "first_illegal_time_s,illegal_steps,illegal_steps_left,illegal_steps_right,progress_m";
+  for (paper::GaitMetric g : paper::all_gait_metrics) append(out, ",", paper::key_of(g));
+  out += "\n";
+  for (const CellSummary& c : cells)
+    for (const EpisodeRecord& r : c.records) {
+      append(out, name_of(c.key.method), ",", name_of(c.key.terrain), ",", name_of(c.key.tier),
+             ",", std::to_string(r.env), ",", std::to_string(r.ordinal), ",", name_of(r.outcome),
+             ",", env::name_of(r.end_reason), ",", csv_number(r.end_time_s, 3), ",",
+             csv_number(r.crossing_time_s, 3), ",", csv_number(r.first_illegal_time_s, 3), ",",
+             std::to_string(r.illegal_steps), ",", std::to_string(r.illegal_steps_by_foot[0]), ",",
+             std::to_string(r.illegal_steps_by_foot[1]), ",", csv_number(r.progress_m, 3));
+      for (paper::GaitMetric g : paper::all_gait_metrics)
+        append(out, ",", csv_number(gait_value(r.gait, g), 4));
+      out += "\n";
+    }
   return out;
 }
 
