@@ -133,3 +133,71 @@ TEST_CASE("a falling G1 with body collisions lands on its approximate body set",
   CHECK(lowest_pelvis > 0.03);
   CHECK(d.v.norm() < 1.0);  // and it comes to rest
 }
+
+namespace {
+
+struct SolverError {
+  double mean = 0, max = 0, sweeps = 0;
+};
+
+// a 1 Hz squat on flat ground (contacts loaded and changing, 4 coplanar spheres per foot): the
+// per-step velocity error of `contact` against a 3000-sweep solve from the same state
+SolverError squat_solver_error(const sim::G1& g, const sim::ContactConfig& contact) {
+  sim::Model model = g.model, exact = g.model;
+  model.contact = contact;
+  exact.contact.iterations = 3000;
+  exact.contact.tolerance = 0;
+  const sim::BoxTerrain t({{Vec3d(-5, -5, -1), Vec3d(5, 5, 0)}});
+  sim::Data d(model);
+  d.q = sim::standing_configuration(g, g.default_pose, 0.0);
+  VecX<double> applied(12);
+  SolverError e;
+  const int settle = 200, steps = 800;
+  for (int i = 0; i < settle + steps; ++i) {
+    VecX<double> target = g.default_pose;
+    const double s = std::sin(2 * M_PI * d.time);
+    for (int leg = 0; leg < 2; ++leg) {
+      target[6 * leg + 0] -= 0.1 * s;
+      target[6 * leg + 3] += 0.2 * s;
+      target[6 * leg + 4] -= 0.1 * s;
+    }
+    sim::apply_pd(model, d, g.kp, g.kd, target, applied);
+    sim::Data reference = d;
+    REQUIRE(sim::step(model, d, t, t.friction()) == sim::StepStatus::ok);
+    REQUIRE(sim::step(exact, reference, t, t.friction()) == sim::StepStatus::ok);
+    if (i < settle) continue;
+    const double err = (d.v - reference.v).cwiseAbs().maxCoeff();
+    e.mean += err / steps;
+    e.max = std::max(e.max, err);
+    e.sweeps += double(d.solver_sweeps) / steps;
+  }
+  return e;
+}
+
+}  // namespace
+
+TEST_CASE("the default solver (momentum, 15 sweeps) beats plain Gauss-Seidel at 30 sweeps",
+          "[sim][g1]") {
+  sim::G1Config cfg;
+  cfg.mjcf_path = sim::test::g1_path();
+  cfg.gain_scale = stand_gain_scale;
+  const sim::G1 g = sim::load_g1(cfg);
+  const sim::ContactConfig defaults;
+  sim::ContactConfig plain = defaults;
+  plain.momentum = false;
+  plain.iterations = 30;
+  sim::ContactConfig plain_15 = plain;
+  plain_15.iterations = defaults.iterations;
+  const SolverError ours = squat_solver_error(g, defaults);
+  const SolverError before = squat_solver_error(g, plain);
+  const SolverError same_sweeps = squat_solver_error(g, plain_15);
+  INFO("momentum: mean " << ours.mean << " max " << ours.max << " sweeps " << ours.sweeps
+                         << "; plain 30: mean " << before.mean << " max " << before.max
+                         << "; plain 15: mean " << same_sweeps.mean);
+  CHECK(defaults.iterations == 15);
+  CHECK(ours.sweeps <= 15 + 1e-9);
+  CHECK(ours.mean < before.mean);
+  CHECK(ours.max < before.max);
+  CHECK(ours.mean < 0.5 * same_sweeps.mean);  // the momentum, not the cap, does it
+  CHECK(ours.mean < 3e-4);                    // m/s per step
+}

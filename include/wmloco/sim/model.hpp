@@ -75,8 +75,9 @@ struct ContactConfig {
   double margin = 0.005;         ///< contacts are created within this gap [m]
   double erp = 0.2;              ///< fraction of a penetration removed per step
   double regularisation = 1e-4;  ///< constraint softness relative to the Delassus diagonal
-  int iterations = 30;           ///< maximum Gauss-Seidel sweeps
+  int iterations = 15;           ///< maximum Gauss-Seidel sweeps
   double tolerance = 1e-6;       ///< stop when no impulse changes more than this [N·s]
+  bool momentum = true;          ///< Nesterov momentum between sweeps (restarted on ascent)
   int max_contacts = 64;         ///< capacity of the contact buffer per step
 };
 
@@ -206,6 +207,9 @@ struct Data {
     row_softness = VecX<double>::Zero(max_rows);
     row_kind.assign(static_cast<std::size_t>(max_rows), 0);
     row_owner.assign(static_cast<std::size_t>(max_rows), 0);
+    row_free_velocity = VecX<double>::Zero(max_rows);
+    momentum_lambda = VecX<double>::Zero(max_rows);
+    momentum_w = VecX<double>::Zero(max_rows);
     warm_contacts.resize(contacts.size());
     warm_contact_lambda = VecX<double>::Zero(3 * model.contact.max_contacts);
     warm_dry_lambda = VecX<double>::Zero(nv);
@@ -260,6 +264,9 @@ struct Data {
   std::vector<int> row_owner;              ///< contact index (normal/tangent rows)
   int row_count = 0;                       ///< live rows
   int solver_sweeps = 0;                   ///< Gauss-Seidel sweeps of the last step
+  VecX<double> row_free_velocity;          ///< J v_free: the row velocity without impulses
+  VecX<double> momentum_lambda;            ///< solver scratch: the previous sweep's impulses
+  VecX<double> momentum_w;                 ///< solver scratch: the previous sweep's velocities
   // warm start: the last step's impulses, matched by (geom, box) and by joint
   std::vector<Contact> warm_contacts;      ///< contacts of the previous step
   int warm_contact_count = 0;              ///< 0 forgets the warm start (e.g. on reset)

@@ -10,6 +10,7 @@
 /// friction |λ| ≤ frictionloss·dt. Then q⁺ = q ⊕ dt·v⁺.
 
 #include <cmath>
+#include <limits>
 
 #include <wmloco/core/check.hpp>
 #include <wmloco/sim/contact.hpp>
@@ -139,6 +140,8 @@ inline void solve_rows(const Model& model, Data& data) {
   const Eigen::Map<const MatX<double>> a(data.delassus.data(), m, m);
   auto w = data.row_velocity.head(m);
   auto lambda = data.row_lambda.head(m);
+  auto w0 = data.row_free_velocity.head(m);
+  w0 = w;
   w.noalias() += a * lambda;  // warm start
   // the per-row constants of every sweep: divisions are off the sweep's dependency chain
   const double reg = model.contact.regularisation;
@@ -153,6 +156,18 @@ inline void solve_rows(const Model& model, Data& data) {
       change = std::max(change, std::abs(delta));
     }
   };
+  // ½ λᵀ(A + R)λ − (target − w0)ᵀλ, using A λ = w − w0: what the sweeps descend
+  const auto objective = [&] {
+    double f = 0;
+    for (int r = 0; r < m; ++r)
+      f += lambda[r] * (0.5 * (w[r] - w0[r] + soft[r] * lambda[r]) - data.row_target[r] + w0[r]);
+    return f;
+  };
+  auto prev_lambda = data.momentum_lambda.head(m), prev_w = data.momentum_w.head(m);
+  prev_lambda = lambda;
+  prev_w = w;
+  double f_prev = objective();
+  int k = 0;  // sweeps since the momentum's last restart
   data.solver_sweeps = 0;
   for (int it = 0; it < model.contact.iterations; ++it) {
     change = 0;
@@ -195,6 +210,47 @@ inline void solve_rows(const Model& model, Data& data) {
       }
     }
     if (change < model.contact.tolerance) break;
+    if (!model.contact.momentum) continue;
+    // Nesterov momentum between sweeps, restarted whenever a sweep raised the objective
+    const double f_now = objective();
+    k = f_now > f_prev ? 0 : k + 1;
+    f_prev = f_now;
+    const double beta = k >= 1 ? double(k - 1) / double(k + 2) : 0.0;
+    for (int r = 0; r < m; ++r) {
+      const double dl = beta * (lambda[r] - prev_lambda[r]), dw = beta * (w[r] - prev_w[r]);
+      prev_lambda[r] = lambda[r];
+      prev_w[r] = w[r];
+      lambda[r] += dl;
+      w[r] += dw;  // w stays w0 + A λ: both are linear in λ
+    }
+    if (beta == 0) continue;
+    // back onto the bounds, correcting w for each row moved
+    for (int r = 0; r < m; ++r) {
+      const int kind = data.row_kind[static_cast<std::size_t>(r)];
+      const double bound = data.row_bound[r];
+      if (kind == normal_row) {
+        const double n = std::max(0.0, lambda[r]);
+        const double norm =
+            std::sqrt(lambda[r + 1] * lambda[r + 1] + lambda[r + 2] * lambda[r + 2]);
+        const double s = norm > bound * n ? (norm > 0 ? bound * n / norm : 0.0) : 1.0;
+        const double d0 = n - lambda[r], d1 = (s - 1) * lambda[r + 1], d2 = (s - 1) * lambda[r + 2];
+        if (d0 != 0 || d1 != 0 || d2 != 0) {
+          w += a.col(r) * d0 + a.col(r + 1) * d1 + a.col(r + 2) * d2;
+          lambda[r] += d0;
+          lambda[r + 1] += d1;
+          lambda[r + 2] += d2;
+        }
+        r += 2;
+      } else {
+        const double lo = kind == limit_row ? 0.0 : -bound;
+        const double hi = kind == limit_row ? std::numeric_limits<double>::infinity() : bound;
+        const double d = std::clamp(lambda[r], lo, hi) - lambda[r];
+        if (d != 0) {
+          w += a.col(r) * d;
+          lambda[r] += d;
+        }
+      }
+    }
   }
 }
 
@@ -221,8 +277,7 @@ inline void store_warm_start(Data& data) {
 /// \post data.q, data.v, data.time advanced; data.contacts, data.contact_force (per body,
 ///       world [N]) and data.qacc describe the step
 /// \return `StepStatus::blown_up` when the new state is non-finite or too fast
-inline StepStatus step(const Model& model, Data& data, const BoxTerrain& terrain,
-                       double friction) {
+inline StepStatus step(const Model& model, Data& data, const BoxTerrain& terrain, double friction) {
   const double dt = model.dt;
   forward_kinematics(model, data, data.q, data.v);
   detail::crba_from_kinematics(model, data);
@@ -267,10 +322,10 @@ inline StepStatus step(const Model& model, Data& data, const BoxTerrain& terrain
       Vec3d t1, t2;
       detail::tangent_basis(c.normal, t1, t2);
       const int r = 3 * k;
-      const Vec3d impulse = c.normal * data.row_lambda[r] + t1 * data.row_lambda[r + 1] +
-                            t2 * data.row_lambda[r + 2];
-      data.contact_force[static_cast<std::size_t>(model.geoms[static_cast<std::size_t>(c.geom)]
-                                                      .body)] += impulse / dt;
+      const Vec3d impulse =
+          c.normal * data.row_lambda[r] + t1 * data.row_lambda[r + 1] + t2 * data.row_lambda[r + 2];
+      data.contact_force[static_cast<std::size_t>(
+          model.geoms[static_cast<std::size_t>(c.geom)].body)] += impulse / dt;
     }
   }
   data.qacc = (data.v_free - data.v) / dt;
