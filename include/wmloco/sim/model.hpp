@@ -70,7 +70,8 @@ struct Actuator {
 };
 
 /// Contact and constraint solver settings (soft velocity-level constraints, projected
-/// Gauss-Seidel). Defaults are tuned for dt = 5 ms.
+/// Gauss-Seidel with momentum). Defaults are tuned for dt = 5 ms: with momentum, 15 sweeps are
+/// more accurate than 30 without (sim/README.md).
 struct ContactConfig {
   double margin = 0.005;         ///< contacts are created within this gap [m]
   double erp = 0.2;              ///< fraction of a penetration removed per step

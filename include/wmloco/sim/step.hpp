@@ -1,7 +1,8 @@
 #pragma once
 /// \file One physics step: semi-implicit Euler with implicit joint damping and armature, and
 /// soft velocity-level constraints (terrain contacts with Coulomb cone friction, joint limits,
-/// joint dry friction) solved by projected Gauss-Seidel on the Delassus operator.
+/// joint dry friction) solved by projected Gauss-Seidel on the Delassus operator, with Nesterov
+/// momentum between sweeps.
 ///
 /// With M̃ = H + dt·diag(damping + implicit_damping) the step solves
 ///   M̃ (v⁺ − v) = dt (τ − C − damping∘v) + Jᵀλ,
