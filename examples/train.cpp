@@ -129,12 +129,13 @@ int train_and_evaluate(const examples::RunConfig& c, const train::Settings& s, b
     const auto table = eval::main_table_markdown({cell});
     std::ofstream(dir + "/eval_easy.md") << table << "\n" << eval::gait_table_markdown({cell});
     std::ofstream(dir + "/eval_easy.csv") << eval::main_table_csv({cell});
+    std::ofstream(dir + "/eval_easy_episodes.csv") << eval::episodes_csv({cell});
     std::cout << table << "\n";
   }
   std::cout << "run directory: " << dir << "\n  config.cfg      resolved configuration\n"
             << "  log.csv         one row per iteration\n  curves/*.png    learning curves\n"
             << "  checkpoint/     resume with: train --run-dir " << dir << " --resume\n"
-            << "  eval_easy.md    the Easy-tier evaluation\n";
+            << "  eval_easy.md    the Easy-tier evaluation (.csv and _episodes.csv beside it)\n";
   if (smoke) std::filesystem::remove_all(dir);
   return 0;
 }

@@ -210,8 +210,8 @@ inline std::string main_table_csv(const std::vector<CellSummary>& cells) {
 }
 
 /// Every episode of `cells`, one CSV row each: the setting, the env and its episode ordinal, the
-/// outcome and the env's end reason, the times (empty when not reached), the illegal-foothold steps
-/// in all and per foot, the progress and the gait values.
+/// outcome and the env's end reason, the times (empty when not reached), the illegal-foothold
+/// steps in all and per foot, the progress and the gait values.
 inline std::string episodes_csv(const std::vector<CellSummary>& cells) {
   using detail::append;
   using detail::csv_number;
