@@ -199,6 +199,7 @@ struct Data {
     box_candidates.reserve(256);
     jac = MatX<double>::Zero(max_rows, nv);
     scaled_jac = MatX<double>::Zero(max_rows, nv);
+    scaled_jac_rows = RowMajorMatX::Zero(max_rows, (nv + 3) / 4 * 4);
     delassus = MatX<double>::Zero(max_rows, max_rows);
     row_target = VecX<double>::Zero(max_rows);
     row_lambda = VecX<double>::Zero(max_rows);
@@ -253,7 +254,9 @@ struct Data {
   bool contact_overflow = false;           ///< more contacts than capacity in the last step
   std::vector<Vec3d> contact_force;        ///< terrain force on each body, world [N]
   MatX<double> jac;                        ///< constraint Jacobian rows
-  MatX<double> scaled_jac;                 ///< J L⁻ᵀ with L Lᵀ the step's factor
+  MatX<double> scaled_jac;                 ///< X = J L⁻ᵀ with L Lᵀ the step's factor
+  using RowMajorMatX = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  RowMajorMatX scaled_jac_rows;            ///< X row by row, padded with zeros to 4k columns
   MatX<double> delassus;                   ///< buffer; J M̃⁻¹ Jᵀ packed as m × m at its front
   VecX<double> row_target;                 ///< desired row velocity
   VecX<double> row_lambda;                 ///< row impulse [N·s]

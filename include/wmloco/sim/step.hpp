@@ -135,6 +135,59 @@ void solve_lower_transpose_right(const Factor& factor, X& x) {
   }
 }
 
+// The rows of X = J L⁻ᵀ four entries at a time (rows are padded with zeros to a multiple of
+// four): fixed-size chunks vectorise on any SIMD width Eigen targets.
+using Chunk = Eigen::Array<double, 4, 1>;
+inline Chunk chunk(const double* p) { return Eigen::Map<const Chunk>(p); }
+
+// out[j] = X_{r+j} · y for the `n` consecutive rows starting at `x` (row stride `stride`)
+template <int n>
+void row_dots(const double* x, const double* y, int stride, double* out) {
+  Chunk s[n];
+  for (int j = 0; j < n; ++j) s[j].setZero();
+  for (int c = 0; c < stride; c += 4) {
+    const Chunk yc = chunk(y + c);
+    for (int j = 0; j < n; ++j) s[j] += chunk(x + j * stride + c) * yc;
+  }
+  for (int j = 0; j < n; ++j) out[j] = s[j].sum();
+}
+
+// the Delassus matrix A = X Xᵀ (m × m, column-major at `a`) from the padded rows of X: one
+// triangle of dot products, four at a time, mirrored. At these sizes this is 2× Eigen's
+// general product, which zeroes, packs and computes both triangles.
+inline void delassus_from_rows(const double* x, int stride, int m, double* a) {
+  const auto row = [&](int r) { return x + static_cast<std::ptrdiff_t>(r) * stride; };
+  for (int i = 0; i < m; ++i) {
+    double d[4];
+    int j = 0;
+    for (; j + 4 <= i + 1; j += 4) {
+      row_dots<4>(row(j), row(i), stride, d);
+      for (int k = 0; k < 4; ++k) a[i + (j + k) * m] = a[(j + k) + i * m] = d[k];
+    }
+    for (; j <= i; ++j) {
+      row_dots<1>(row(j), row(i), stride, d);
+      a[i + j * m] = a[j + i * m] = d[0];
+    }
+  }
+}
+
+// the tangent pair (t0, t1) back onto the friction cone's disc of radius `limit` ≥ 0; the
+// comparison is on squares, so a sticking contact (the common case) costs no square root
+inline void project_on_cone(double limit, double& t0, double& t1) {
+  const double norm2 = t0 * t0 + t1 * t1;
+  if (norm2 > limit * limit) {
+    // sqrt, not std::hypot: impulses are never near overflow, and hypot costs 5× as much
+    const double s = limit / std::sqrt(norm2);
+    t0 *= s;
+    t1 *= s;
+  }
+}
+
+// a single row's impulse back onto its bounds: a limit pushes (λ ≥ 0), dry friction |λ| ≤ bound
+inline double project_single_row(int kind, double lambda, double bound) {
+  return kind == limit_row ? std::max(0.0, lambda) : std::clamp(lambda, -bound, bound);
+}
+
 // projected Gauss-Seidel on (A + R) λ = target − J v_free with the row constraints
 inline void solve_rows(const Model& model, Data& data) {
   const int m = data.row_count;
@@ -149,12 +202,11 @@ inline void solve_rows(const Model& model, Data& data) {
   auto inv_diag = data.row_inv_diag.head(m), soft = data.row_softness.head(m);
   soft = reg * a.diagonal();
   inv_diag = ((1 + reg) * a.diagonal().array() + 1e-12).inverse();
-  double change = 0;
-  const auto apply = [&](int r, double delta) {
-    if (delta != 0) {
-      w += a.col(r) * delta;
-      lambda[r] += delta;
-      change = std::max(change, std::abs(delta));
+  // moves row r's impulse (and the contact's pair after it, for a normal row) by d
+  const auto apply = [&](int r, const double* d, int n) {
+    for (int j = 0; j < n; ++j) {
+      w += a.col(r + j) * d[j];
+      lambda[r + j] += d[j];
     }
   };
   // ½ λᵀ(A + R)λ − (target − w0)ᵀλ, using A λ = w − w0: what the sweeps descend
@@ -164,14 +216,18 @@ inline void solve_rows(const Model& model, Data& data) {
       f += lambda[r] * (0.5 * (w[r] - w0[r] + soft[r] * lambda[r]) - data.row_target[r] + w0[r]);
     return f;
   };
+  const bool momentum = model.contact.momentum;
   auto prev_lambda = data.momentum_lambda.head(m), prev_w = data.momentum_w.head(m);
-  prev_lambda = lambda;
-  prev_w = w;
-  double f_prev = objective();
+  double f_prev = 0;
+  if (momentum) {
+    prev_lambda = lambda;
+    prev_w = w;
+    f_prev = objective();
+  }
   int k = 0;  // sweeps since the momentum's last restart
   data.solver_sweeps = 0;
   for (int it = 0; it < model.contact.iterations; ++it) {
-    change = 0;
+    double change = 0;
     ++data.solver_sweeps;
     for (int r = 0; r < m; ++r) {
       const int kind = data.row_kind[static_cast<std::size_t>(r)];
@@ -179,39 +235,34 @@ inline void solve_rows(const Model& model, Data& data) {
       if (kind == normal_row) {
         const double dn = std::max(0.0, lambda[r] + step) - lambda[r];
         // the friction pair of this contact (seeing the new normal impulse), projected on the
-        // cone ‖λₜ‖ ≤ μ λₙ; the three rows then update w in one pass
+        // cone ‖λₜ‖ ≤ μ λₙ; the three rows then update w together
         double t[2];
         for (int j = 0; j < 2; ++j) {
           const int rt = r + 1 + j;
           const double wt = w[rt] + a(rt, r) * dn;
           t[j] = lambda[rt] - (wt + soft[rt] * lambda[rt]) * inv_diag[rt];
         }
-        const double limit = data.row_bound[r] * (lambda[r] + dn);
-        // sqrt, not std::hypot: impulses are never near overflow, and hypot costs 5× as much
-        const double norm = std::sqrt(t[0] * t[0] + t[1] * t[1]);
-        if (norm > limit) {
-          const double s = norm > 0 ? limit / norm : 0;
-          t[0] *= s;
-          t[1] *= s;
-        }
-        const double d1 = t[0] - lambda[r + 1], d2 = t[1] - lambda[r + 2];
-        if (dn != 0 || d1 != 0 || d2 != 0) {
-          w += a.col(r) * dn + a.col(r + 1) * d1 + a.col(r + 2) * d2;
-          lambda[r] += dn;
-          lambda[r + 1] += d1;
-          lambda[r + 2] += d2;
-          change = std::max({change, std::abs(dn), std::abs(d1), std::abs(d2)});
+        project_on_cone(data.row_bound[r] * (lambda[r] + dn), t[0], t[1]);
+        const double d[3] = {dn, t[0] - lambda[r + 1], t[1] - lambda[r + 2]};
+        if (d[0] != 0 || d[1] != 0 || d[2] != 0) {
+          w += a.col(r) * d[0] + a.col(r + 1) * d[1] + a.col(r + 2) * d[2];
+          for (int j = 0; j < 3; ++j) lambda[r + j] += d[j];
+          change = std::max({change, std::abs(d[0]), std::abs(d[1]), std::abs(d[2])});
         }
         r += 2;
-      } else if (kind == limit_row) {
-        apply(r, std::max(0.0, lambda[r] + step) - lambda[r]);
       } else {
-        const double bound = data.row_bound[r];
-        apply(r, std::clamp(lambda[r] + step, -bound, bound) - lambda[r]);
+        const double d = project_single_row(kind, lambda[r] + step, data.row_bound[r]) - lambda[r];
+        if (d != 0) {
+          apply(r, &d, 1);
+          change = std::max(change, std::abs(d));
+        }
       }
     }
     if (change < model.contact.tolerance) break;
-    if (!model.contact.momentum) continue;
+    if (!momentum) continue;
+    // after the last allowed sweep too: the extrapolated impulses are the more accurate ones
+    // (squatting G1 against a 3000-sweep solve, 15 sweeps: 2.1e-4 m/s mean velocity error
+    // and 9.8e-4 max with this step, 2.2e-4 and 1.2e-3 without)
     // Nesterov momentum between sweeps, restarted whenever a sweep raised the objective
     const double f_now = objective();
     k = f_now > f_prev ? 0 : k + 1;
@@ -228,28 +279,16 @@ inline void solve_rows(const Model& model, Data& data) {
     // back onto the bounds, correcting w for each row moved
     for (int r = 0; r < m; ++r) {
       const int kind = data.row_kind[static_cast<std::size_t>(r)];
-      const double bound = data.row_bound[r];
       if (kind == normal_row) {
         const double n = std::max(0.0, lambda[r]);
-        const double norm =
-            std::sqrt(lambda[r + 1] * lambda[r + 1] + lambda[r + 2] * lambda[r + 2]);
-        const double s = norm > bound * n ? (norm > 0 ? bound * n / norm : 0.0) : 1.0;
-        const double d0 = n - lambda[r], d1 = (s - 1) * lambda[r + 1], d2 = (s - 1) * lambda[r + 2];
-        if (d0 != 0 || d1 != 0 || d2 != 0) {
-          w += a.col(r) * d0 + a.col(r + 1) * d1 + a.col(r + 2) * d2;
-          lambda[r] += d0;
-          lambda[r + 1] += d1;
-          lambda[r + 2] += d2;
-        }
+        double t[2] = {lambda[r + 1], lambda[r + 2]};
+        project_on_cone(data.row_bound[r] * n, t[0], t[1]);
+        const double d[3] = {n - lambda[r], t[0] - lambda[r + 1], t[1] - lambda[r + 2]};
+        if (d[0] != 0 || d[1] != 0 || d[2] != 0) apply(r, d, 3);
         r += 2;
       } else {
-        const double lo = kind == limit_row ? 0.0 : -bound;
-        const double hi = kind == limit_row ? std::numeric_limits<double>::infinity() : bound;
-        const double d = std::clamp(lambda[r], lo, hi) - lambda[r];
-        if (d != 0) {
-          w += a.col(r) * d;
-          lambda[r] += d;
-        }
+        const double d = project_single_row(kind, lambda[r], data.row_bound[r]) - lambda[r];
+        if (d != 0) apply(r, &d, 1);
       }
     }
   }
@@ -311,7 +350,10 @@ inline StepStatus step(const Model& model, Data& data, const BoxTerrain& terrain
     x = jac;
     detail::solve_lower_transpose_right(data.llt.matrixLLT(), x);
     // packed m × m at the front of the buffer: one env's solve stays in cache
-    Eigen::Map<MatX<double>>(data.delassus.data(), m, m).noalias() = x * x.transpose();
+    data.scaled_jac_rows.topLeftCorner(m, model.nv) = x;
+    detail::delassus_from_rows(data.scaled_jac_rows.data(),
+                               static_cast<int>(data.scaled_jac_rows.cols()), m,
+                               data.delassus.data());
     data.row_velocity.head(m).noalias() = jac * data.v_free;
     detail::solve_rows(model, data);
     detail::store_warm_start(data);
