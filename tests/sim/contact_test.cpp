@@ -249,3 +249,30 @@ TEST_CASE("a blown-up state is reported, not hidden", "[sim][contact]") {
   fast.v[4] = 2 * m.max_speed;
   CHECK(sim::step(m, fast, none, 0) == sim::StepStatus::blown_up);
 }
+
+TEST_CASE("the solver's kernels equal Eigen's triangular solve and product at every row count",
+          "[sim][contact]") {
+  // sizes around the kernels' 4-, 8- and 16-row blocks, on buffers padded as Data pads them
+  core::Rng rng(11);
+  const int nv = 18, ld = 64;
+  MatX<double> spd(nv, nv);
+  for (Index i = 0; i < spd.size(); ++i) spd.data()[i] = rng.normal<double>();
+  spd = spd * spd.transpose() + nv * MatX<double>::Identity(nv, nv);
+  const Eigen::LLT<MatX<double>> llt(spd);
+  for (int m = 1; m <= 48; ++m) {
+    MatX<double> jac(ld, nv), x(ld, nv);
+    for (Index i = 0; i < jac.size(); ++i) jac.data()[i] = rng.normal<double>();
+    sim::detail::solve_lower_transpose_right(llt.matrixLLT(), jac.data(), x.data(), ld, m);
+    // X Lᵀ = J
+    const MatX<double> expected =
+        llt.matrixL().solve(jac.topRows(m).transpose()).transpose();
+    CHECK((x.topRows(m) - expected).cwiseAbs().maxCoeff() < 1e-12);
+    std::vector<double> a(static_cast<std::size_t>(m * m), std::nan(""));
+    sim::detail::delassus_from_scaled_jacobian(x.data(), ld, nv, m, a.data());
+    const Eigen::Map<const MatX<double>> got(a.data(), m, m);
+    const MatX<double> product = x.topRows(m) * x.topRows(m).transpose();
+    INFO("m = " << m);
+    CHECK((got - product).cwiseAbs().maxCoeff() < 1e-12);  // every entry written (no NaN left)
+    CHECK(got == got.transpose());                          // exactly symmetric
+  }
+}

@@ -17,6 +17,40 @@ inline int joint_dofs(const Body& b) {
   return b.joint == JointType::free ? 6 : b.joint == JointType::hinge ? 1 : 0;
 }
 
+namespace detail {
+
+// body i's pose (rotation, origin) from its parent's and its joint's q
+inline void body_pose(const Model& model, Data& data, int i, const ConstVecRef<double>& q) {
+  const auto ui = static_cast<std::size_t>(i);
+  const Body& b = model.bodies[ui];
+  Mat3d& r = data.body_rotation[ui];
+  Vec3d& p = data.body_position[ui];
+  if (b.joint == JointType::free) {
+    p = q.segment<3>(b.q_index);
+    r = Quatd(q[b.q_index + 3], q[b.q_index + 4], q[b.q_index + 5], q[b.q_index + 6])
+            .normalized()
+            .toRotationMatrix();
+    return;
+  }
+  const Mat3d& rp = b.parent < 0 ? Mat3d::Identity().eval()
+                                 : data.body_rotation[static_cast<std::size_t>(b.parent)];
+  const Vec3d pp =
+      b.parent < 0 ? Vec3d::Zero() : data.body_position[static_cast<std::size_t>(b.parent)];
+  p = pp + rp * b.pos;
+  r = rp * b.quat.toRotationMatrix();
+  if (b.joint == JointType::hinge)
+    r = r * Eigen::AngleAxis<double>(q[b.q_index], b.axis).toRotationMatrix();
+}
+
+}  // namespace detail
+
+/// Body poses only (`data.body_rotation`, `data.body_position`) for q: what a read-back of
+/// the state needs, without the velocities and inertias of `forward_kinematics`.
+inline void body_poses(const Model& model, Data& data, const ConstVecRef<double>& q) {
+  WMLOCO_CHECK_SIZE(q.size(), model.nq, "body_poses q");
+  for (int i = 0; i < model.body_count(); ++i) detail::body_pose(model, data, i, q);
+}
+
 /// Body poses, spatial velocities, world inertias and motion subspaces for (q, v).
 /// \param q positions (nq); free-joint quaternions are normalised on the fly
 /// \param v velocities (nv)
@@ -28,14 +62,11 @@ inline void forward_kinematics(const Model& model, Data& data, const ConstVecRef
   for (int i = 0; i < model.body_count(); ++i) {
     const auto ui = static_cast<std::size_t>(i);
     const Body& b = model.bodies[ui];
-    Mat3d& r = data.body_rotation[ui];
-    Vec3d& p = data.body_position[ui];
+    detail::body_pose(model, data, i, q);
+    const Mat3d& r = data.body_rotation[ui];
+    const Vec3d& p = data.body_position[ui];
     Vec6 vel = b.parent < 0 ? Vec6::Zero() : data.body_velocity[static_cast<std::size_t>(b.parent)];
     if (b.joint == JointType::free) {
-      p = q.segment<3>(b.q_index);
-      r = Quatd(q[b.q_index + 3], q[b.q_index + 4], q[b.q_index + 5], q[b.q_index + 6])
-              .normalized()
-              .toRotationMatrix();
       for (int k = 0; k < 3; ++k) {
         const Vec3d axis = r.col(k);
         auto sw = data.motion_subspace.col(b.v_index + k);
@@ -46,21 +77,12 @@ inline void forward_kinematics(const Model& model, Data& data, const ConstVecRef
         sv.tail<3>() = axis;
       }
       vel += data.motion_subspace.middleCols<6>(b.v_index) * v.segment<6>(b.v_index);
-    } else {
-      const Mat3d& rp = b.parent < 0 ? Mat3d::Identity().eval()
-                                     : data.body_rotation[static_cast<std::size_t>(b.parent)];
-      const Vec3d pp = b.parent < 0 ? Vec3d::Zero()
-                                    : data.body_position[static_cast<std::size_t>(b.parent)];
-      p = pp + rp * b.pos;
-      r = rp * b.quat.toRotationMatrix();
-      if (b.joint == JointType::hinge) {
-        r = r * Eigen::AngleAxis<double>(q[b.q_index], b.axis).toRotationMatrix();
-        const Vec3d axis = r * b.axis;
-        auto s = data.motion_subspace.col(b.v_index);
-        s.head<3>() = axis;
-        s.tail<3>() = p.cross(axis);
-        vel += s * v[b.v_index];
-      }
+    } else if (b.joint == JointType::hinge) {
+      const Vec3d axis = r * b.axis;
+      auto s = data.motion_subspace.col(b.v_index);
+      s.head<3>() = axis;
+      s.tail<3>() = p.cross(axis);
+      vel += s * v[b.v_index];
     }
     data.body_velocity[ui] = vel;
     data.body_inertia[ui] = b.inertia.transformed(r, p);

@@ -197,9 +197,10 @@ struct Data {
     const int max_rows = 3 * model.contact.max_contacts + 2 * nv;
     contacts.resize(static_cast<std::size_t>(model.contact.max_contacts));
     box_candidates.reserve(256);
-    jac = MatX<double>::Zero(max_rows, nv);
-    scaled_jac = MatX<double>::Zero(max_rows, nv);
-    scaled_jac_rows = RowMajorMatX::Zero(max_rows, (nv + 3) / 4 * 4);
+    // whole 16-row blocks for the solver's kernels
+    const int padded_rows = (max_rows + 15) / 16 * 16;
+    jac = MatX<double>::Zero(padded_rows, nv);
+    scaled_jac = MatX<double>::Zero(padded_rows, nv);
     delassus = MatX<double>::Zero(max_rows, max_rows);
     row_target = VecX<double>::Zero(max_rows);
     row_lambda = VecX<double>::Zero(max_rows);
@@ -255,8 +256,6 @@ struct Data {
   std::vector<Vec3d> contact_force;        ///< terrain force on each body, world [N]
   MatX<double> jac;                        ///< constraint Jacobian rows
   MatX<double> scaled_jac;                 ///< X = J L⁻ᵀ with L Lᵀ the step's factor
-  using RowMajorMatX = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-  RowMajorMatX scaled_jac_rows;            ///< X row by row, padded with zeros to 4k columns
   MatX<double> delassus;                   ///< buffer; J M̃⁻¹ Jᵀ packed as m × m at its front
   VecX<double> row_target;                 ///< desired row velocity
   VecX<double> row_lambda;                 ///< row impulse [N·s]

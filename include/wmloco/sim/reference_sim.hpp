@@ -246,7 +246,7 @@ class ReferenceSim : public env::SimReadback {
     const Model& m = models_[ue];
     Data& d = datas_[ue];
     if (blown_[ue]) return;  // keep the last good read-back
-    forward_kinematics(m, d, d.q, d.v);
+    body_poses(m, d, d.q);
     const Mat3d& r = d.body_rotation[0];
     base_pos_.col(e) = d.q.head<3>();
     base_quat_.col(e) = d.q.segment<4>(3);

@@ -124,49 +124,73 @@ inline void build_rows(const Model& model, Data& data, double friction) {
   }
 }
 
-// X ← X L⁻ᵀ for the lower factor L stored in `factor`, column by column (each a GEMV over
-// the columns done): at these sizes (nv 18, a few dozen rows) this is 3× Eigen's blocked
-// triangular solver, which spends more on packing than on arithmetic
-template <class Factor, class X>
-void solve_lower_transpose_right(const Factor& factor, X& x) {
-  for (Index k = 0; k < factor.rows(); ++k) {
-    if (k > 0) x.col(k).noalias() -= x.leftCols(k) * factor.row(k).head(k).transpose();
-    x.col(k) /= factor(k, k);
-  }
-}
-
-// The rows of X = J L⁻ᵀ four entries at a time (rows are padded with zeros to a multiple of
-// four): fixed-size chunks vectorise on any SIMD width Eigen targets.
+// Rows of the constraint matrices four at a time: fixed-size chunks vectorise on any SIMD
+// width Eigen targets. The kernels below work on column-major m × nv matrices whose row count
+// is padded to whole 16-row blocks (`Data`), so whole chunks past the live rows stay in the buffer; what they
+// compute there is never read.
 using Chunk = Eigen::Array<double, 4, 1>;
-inline Chunk chunk(const double* p) { return Eigen::Map<const Chunk>(p); }
+inline Chunk load_chunk(const double* p) { return Eigen::Map<const Chunk>(p); }
+inline void store_chunk(double* p, const Chunk& c) { Eigen::Map<Chunk>{p} = c; }
 
-// out[j] = X_{r+j} · y for the `n` consecutive rows starting at `x` (row stride `stride`)
-template <int n>
-void row_dots(const double* x, const double* y, int stride, double* out) {
-  Chunk s[n];
-  for (int j = 0; j < n; ++j) s[j].setZero();
-  for (int c = 0; c < stride; c += 4) {
-    const Chunk yc = chunk(y + c);
-    for (int j = 0; j < n; ++j) s[j] += chunk(x + j * stride + c) * yc;
+// X = J L⁻ᵀ for the lower factor L (J, X: leading dimension ld). Rows are independent,
+// x_k = (j_k − Σ_{i<k} L_ki x_i) / L_kk, so sixteen rows at a time run as eight independent
+// chains (four chunks, two partial sums each). At these sizes (nv 18, a few dozen rows) the
+// column-by-column GEMVs this replaces spent more on their calls than on arithmetic.
+template <class Factor>
+void solve_lower_transpose_right(const Factor& l, const double* j, double* x, Index ld, int m) {
+  const Index nv = l.rows();
+  for (int r = 0; r < m; r += 16) {
+    for (Index k = 0; k < nv; ++k) {
+      Chunk even[4], odd[4];
+      for (int c = 0; c < 4; ++c) {
+        even[c] = load_chunk(j + k * ld + r + 4 * c);
+        odd[c].setZero();
+      }
+      Index i = 0;
+      for (; i + 1 < k; i += 2) {
+        const double a = l(k, i), b = l(k, i + 1);
+        for (int c = 0; c < 4; ++c) {
+          even[c] -= a * load_chunk(x + i * ld + r + 4 * c);
+          odd[c] -= b * load_chunk(x + (i + 1) * ld + r + 4 * c);
+        }
+      }
+      if (i < k)
+        for (int c = 0; c < 4; ++c) even[c] -= l(k, i) * load_chunk(x + i * ld + r + 4 * c);
+      for (int c = 0; c < 4; ++c) store_chunk(x + k * ld + r + 4 * c, (even[c] + odd[c]) / l(k, k));
+    }
   }
-  for (int j = 0; j < n; ++j) out[j] = s[j].sum();
 }
 
-// the Delassus matrix A = X Xᵀ (m × m, column-major at `a`) from the padded rows of X: one
-// triangle of dot products, four at a time, mirrored. At these sizes this is 2× Eigen's
-// general product, which zeroes, packs and computes both triangles.
-inline void delassus_from_rows(const double* x, int stride, int m, double* a) {
-  const auto row = [&](int r) { return x + static_cast<std::ptrdiff_t>(r) * stride; };
-  for (int i = 0; i < m; ++i) {
-    double d[4];
-    int j = 0;
-    for (; j + 4 <= i + 1; j += 4) {
-      row_dots<4>(row(j), row(i), stride, d);
-      for (int k = 0; k < 4; ++k) a[i + (j + k) * m] = a[(j + k) + i * m] = d[k];
-    }
-    for (; j <= i; ++j) {
-      row_dots<1>(row(j), row(i), stride, d);
-      a[i + j * m] = a[j + i * m] = d[0];
+// The Delassus matrix A = X Xᵀ (m × m, column-major, packed at `a`) from X (leading dimension
+// ld): 8 × 4 tiles of the lower triangle, each a sum of outer products over X's nv columns in
+// registers (no horizontal sums, nothing zeroed or packed first), mirrored. Every entry is
+// summed in the same order from either side, so A is exactly symmetric.
+inline void delassus_from_scaled_jacobian(const double* x, Index ld, Index nv, int m, double* a) {
+  for (int j0 = 0; j0 < m; j0 += 4) {
+    for (int i0 = j0 / 8 * 8; i0 < m; i0 += 8) {
+      Chunk acc[2][4];
+      for (auto& half : acc)
+        for (Chunk& c : half) c.setZero();
+      for (Index k = 0; k < nv; ++k) {
+        const double* col = x + k * ld;
+        const Chunk lo = load_chunk(col + i0), hi = load_chunk(col + i0 + 4);
+        for (int jj = 0; jj < 4; ++jj) {
+          acc[0][jj] += lo * col[j0 + jj];
+          acc[1][jj] += hi * col[j0 + jj];
+        }
+      }
+      alignas(32) double tile[4][8];
+      for (int jj = 0; jj < 4; ++jj) {
+        store_chunk(tile[jj], acc[0][jj]);
+        store_chunk(tile[jj] + 4, acc[1][jj]);
+      }
+      for (int jj = 0; jj < 4 && j0 + jj < m; ++jj) {
+        const int j = j0 + jj;
+        for (int ii = std::max(0, j - i0); ii < 8 && i0 + ii < m; ++ii) {
+          const int i = i0 + ii;
+          a[i + j * m] = a[j + i * m] = tile[jj][ii];
+        }
+      }
     }
   }
 }
@@ -347,13 +371,12 @@ inline StepStatus step(const Model& model, Data& data, const BoxTerrain& terrain
     // with M̃ = L Lᵀ: X = J L⁻ᵀ, Delassus J M̃⁻¹ Jᵀ = X Xᵀ, correction M̃⁻¹ Jᵀ λ = L⁻ᵀ (Xᵀ λ)
     auto jac = data.jac.topRows(m);
     auto x = data.scaled_jac.topRows(m);
-    x = jac;
-    detail::solve_lower_transpose_right(data.llt.matrixLLT(), x);
+    const Index ld = data.jac.rows();
+    detail::solve_lower_transpose_right(data.llt.matrixLLT(), data.jac.data(),
+                                        data.scaled_jac.data(), ld, m);
     // packed m × m at the front of the buffer: one env's solve stays in cache
-    data.scaled_jac_rows.topLeftCorner(m, model.nv) = x;
-    detail::delassus_from_rows(data.scaled_jac_rows.data(),
-                               static_cast<int>(data.scaled_jac_rows.cols()), m,
-                               data.delassus.data());
+    detail::delassus_from_scaled_jacobian(data.scaled_jac.data(), ld, model.nv, m,
+                                          data.delassus.data());
     data.row_velocity.head(m).noalias() = jac * data.v_free;
     detail::solve_rows(model, data);
     detail::store_warm_start(data);
