@@ -179,16 +179,25 @@ inline void delassus_from_scaled_jacobian(const double* x, Index ld, Index nv, i
           acc[1][jj] += hi * col[j0 + jj];
         }
       }
-      alignas(32) double tile[4][8];
+      Eigen::Matrix<double, 8, 4> tile;  // tile(ii, jj) = A(i0 + ii, j0 + jj)
       for (int jj = 0; jj < 4; ++jj) {
-        store_chunk(tile[jj], acc[0][jj]);
-        store_chunk(tile[jj] + 4, acc[1][jj]);
+        tile.col(jj).head<4>() = acc[0][jj].matrix();
+        tile.col(jj).tail<4>() = acc[1][jj].matrix();
+      }
+      if (i0 >= j0 + 4 && i0 + 8 <= m && j0 + 4 <= m) {
+        // wholly below the diagonal and inside A: columns and mirrored rows as whole vectors
+        const Eigen::Matrix<double, 4, 8> mirrored = tile.transpose();
+        for (int jj = 0; jj < 4; ++jj)
+          Eigen::Map<Eigen::Matrix<double, 8, 1>>{a + i0 + (j0 + jj) * m} = tile.col(jj);
+        for (int ii = 0; ii < 8; ++ii)
+          Eigen::Map<Eigen::Matrix<double, 4, 1>>{a + j0 + (i0 + ii) * m} = mirrored.col(ii);
+        continue;
       }
       for (int jj = 0; jj < 4 && j0 + jj < m; ++jj) {
         const int j = j0 + jj;
         for (int ii = std::max(0, j - i0); ii < 8 && i0 + ii < m; ++ii) {
           const int i = i0 + ii;
-          a[i + j * m] = a[j + i * m] = tile[jj][ii];
+          a[i + j * m] = a[j + i * m] = tile(ii, jj);
         }
       }
     }
@@ -234,11 +243,11 @@ inline void solve_rows(const Model& model, Data& data) {
     }
   };
   // ½ λᵀ(A + R)λ − (target − w0)ᵀλ, using A λ = w − w0: what the sweeps descend
+  // (one vectorised reduction: a scalar loop's chain of dependent adds cost 10 % of the solve)
+  const auto target = data.row_target.head(m).array();
   const auto objective = [&] {
-    double f = 0;
-    for (int r = 0; r < m; ++r)
-      f += lambda[r] * (0.5 * (w[r] - w0[r] + soft[r] * lambda[r]) - data.row_target[r] + w0[r]);
-    return f;
+    const auto l = lambda.array();
+    return (l * (0.5 * (w.array() - w0.array() + soft.array() * l) - target + w0.array())).sum();
   };
   const bool momentum = model.contact.momentum;
   auto prev_lambda = data.momentum_lambda.head(m), prev_w = data.momentum_w.head(m);
