@@ -125,9 +125,9 @@ inline void build_rows(const Model& model, Data& data, double friction) {
 }
 
 // Rows of the constraint matrices four at a time: fixed-size chunks vectorise on any SIMD
-// width Eigen targets. The kernels below work on column-major m × nv matrices whose row count
-// is padded to whole 16-row blocks (`Data`), so whole chunks past the live rows stay in the buffer; what they
-// compute there is never read.
+// width Eigen targets. The kernels below work on column-major m × nv matrices whose buffers
+// hold whole 16-row blocks (`Data`), so chunks past the live rows stay inside them; what the
+// kernels compute there is never read.
 using Chunk = Eigen::Array<double, 4, 1>;
 inline Chunk load_chunk(const double* p) { return Eigen::Map<const Chunk>(p); }
 inline void store_chunk(double* p, const Chunk& c) { Eigen::Map<Chunk>{p} = c; }
@@ -293,10 +293,10 @@ inline void solve_rows(const Model& model, Data& data) {
     }
     if (change < model.contact.tolerance) break;
     if (!momentum) continue;
-    // after the last allowed sweep too: the extrapolated impulses are the more accurate ones
+    // Nesterov momentum between sweeps, restarted whenever a sweep raised the objective; after
+    // the last allowed sweep too, as the extrapolated impulses are the more accurate ones
     // (squatting G1 against a 3000-sweep solve, 15 sweeps: 2.1e-4 m/s mean velocity error
     // and 9.8e-4 max with this step, 2.2e-4 and 1.2e-3 without)
-    // Nesterov momentum between sweeps, restarted whenever a sweep raised the objective
     const double f_now = objective();
     k = f_now > f_prev ? 0 : k + 1;
     f_prev = f_now;
