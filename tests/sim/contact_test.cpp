@@ -272,7 +272,8 @@ TEST_CASE("the solver's kernels equal Eigen's triangular solve and product at ev
     const Eigen::Map<const MatX<double>> got(a.data(), m, m);
     const MatX<double> product = x.topRows(m) * x.topRows(m).transpose();
     INFO("m = " << m);
-    CHECK((got - product).cwiseAbs().maxCoeff() < 1e-12);  // every entry written (no NaN left)
-    CHECK(got == got.transpose());                          // exactly symmetric
+    CHECK(got.allFinite());  // every entry written: no NaN of the fill left
+    CHECK((got - product).cwiseAbs().maxCoeff() < 1e-12);
+    CHECK(got == got.transpose());  // exactly symmetric
   }
 }

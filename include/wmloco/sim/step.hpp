@@ -295,8 +295,8 @@ inline void solve_rows(const Model& model, Data& data) {
     if (!momentum) continue;
     // Nesterov momentum between sweeps, restarted whenever a sweep raised the objective; after
     // the last allowed sweep too, as the extrapolated impulses are the more accurate ones
-    // (squatting G1 against a 3000-sweep solve, 15 sweeps: 2.1e-4 m/s mean velocity error
-    // and 9.8e-4 max with this step, 2.2e-4 and 1.2e-3 without)
+    // (squatting G1 against a 3000-sweep solve, 15 sweeps, measured at 88435ba: 2.1e-4 m/s mean
+    // velocity error and 9.8e-4 max with this step, 2.2e-4 and 1.2e-3 without)
     const double f_now = objective();
     k = f_now > f_prev ? 0 : k + 1;
     f_prev = f_now;
