@@ -252,7 +252,8 @@ TEST_CASE("a blown-up state is reported, not hidden", "[sim][contact]") {
 
 TEST_CASE("the solver's kernels equal Eigen's triangular solve and product at every row count",
           "[sim][contact]") {
-  // sizes around the kernels' 4-, 8- and 16-row blocks, on buffers padded as Data pads them
+  // sizes around the kernels' 4-, 8- and 16-row blocks, on buffers padded as Data pads them (the
+  // Delassus matrix with its leading dimension rounded up to 8)
   core::Rng rng(11);
   const int nv = 18, ld = 64;
   MatX<double> spd(nv, nv);
@@ -267,9 +268,11 @@ TEST_CASE("the solver's kernels equal Eigen's triangular solve and product at ev
     const MatX<double> expected =
         llt.matrixL().solve(jac.topRows(m).transpose()).transpose();
     CHECK((x.topRows(m) - expected).cwiseAbs().maxCoeff() < 1e-12);
-    std::vector<double> a(static_cast<std::size_t>(m * m), std::nan(""));
+    const Index lda = sim::detail::delassus_stride(m);
+    std::vector<double> a(static_cast<std::size_t>(lda * lda), std::nan(""));
     sim::detail::delassus_from_scaled_jacobian(x.data(), ld, nv, m, a.data());
-    const Eigen::Map<const MatX<double>> got(a.data(), m, m);
+    const Eigen::Map<const MatX<double>, 0, Eigen::OuterStride<>> got(a.data(), m, m,
+                                                                      Eigen::OuterStride<>(lda));
     const MatX<double> product = x.topRows(m) * x.topRows(m).transpose();
     INFO("m = " << m);
     CHECK(got.allFinite());  // every entry written: no NaN of the fill left

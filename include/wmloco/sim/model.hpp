@@ -201,10 +201,10 @@ struct Data {
     const int padded_rows = (max_rows + 15) / 16 * 16;
     jac = MatX<double>::Zero(padded_rows, nv);
     scaled_jac = MatX<double>::Zero(padded_rows, nv);
-    delassus = MatX<double>::Zero(max_rows, max_rows);
+    delassus = MatX<double>::Zero(padded_rows, padded_rows);
     row_target = VecX<double>::Zero(max_rows);
     row_lambda = VecX<double>::Zero(max_rows);
-    row_velocity = VecX<double>::Zero(max_rows);
+    row_velocity = VecX<double>::Zero(max_rows + 4);  // the sweep reads 3 past the last row
     row_bound = VecX<double>::Zero(max_rows);
     row_inv_diag = VecX<double>::Zero(max_rows);
     row_softness = VecX<double>::Zero(max_rows);
@@ -256,7 +256,7 @@ struct Data {
   std::vector<Vec3d> contact_force;        ///< terrain force on each body, world [N]
   MatX<double> jac;                        ///< constraint Jacobian rows
   MatX<double> scaled_jac;                 ///< X = J L⁻ᵀ with L Lᵀ the step's factor
-  MatX<double> delassus;                   ///< buffer; J M̃⁻¹ Jᵀ packed as m × m at its front
+  MatX<double> delassus;                   ///< buffer; J M̃⁻¹ Jᵀ at its front, leading dim ⌈m⌉₈
   VecX<double> row_target;                 ///< desired row velocity
   VecX<double> row_lambda;                 ///< row impulse [N·s]
   VecX<double> row_velocity;               ///< row velocity during the solve

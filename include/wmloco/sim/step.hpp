@@ -161,11 +161,17 @@ void solve_lower_transpose_right(const Factor& l, const double* j, double* x, In
   }
 }
 
-// The Delassus matrix A = X Xᵀ (m × m, column-major, packed at `a`) from X (leading dimension
-// ld): 8 × 4 tiles of the lower triangle, each a sum of outer products over X's nv columns in
-// registers (no horizontal sums, nothing zeroed or packed first), mirrored. Every entry is
-// summed in the same order from either side, so A is exactly symmetric.
+// the leading dimension of the Delassus matrix of m rows: whole 8-row tiles
+inline Index delassus_stride(int m) { return (m + 7) / 8 * 8; }
+
+// The Delassus matrix A = X Xᵀ (m × m, column-major at `a`, leading dimension
+// delassus_stride(m), which the buffer holds squared) from X (leading dimension ld): 8 × 4
+// tiles of the lower triangle, each a sum of outer products over X's nv columns in registers
+// (no horizontal sums, nothing zeroed or packed first), stored as whole columns and, below the
+// diagonal 8 × 8 blocks (whose columns hold their upper part too), as mirrored rows. Every
+// entry is summed in the same order from either side, so A is exactly symmetric.
 inline void delassus_from_scaled_jacobian(const double* x, Index ld, Index nv, int m, double* a) {
+  const Index lda = delassus_stride(m);
   for (int j0 = 0; j0 < m; j0 += 4) {
     for (int i0 = j0 / 8 * 8; i0 < m; i0 += 8) {
       Chunk acc[2][4];
@@ -179,27 +185,19 @@ inline void delassus_from_scaled_jacobian(const double* x, Index ld, Index nv, i
           acc[1][jj] += hi * col[j0 + jj];
         }
       }
+      for (int jj = 0; jj < 4; ++jj) {
+        store_chunk(a + i0 + (j0 + jj) * lda, acc[0][jj]);
+        store_chunk(a + i0 + 4 + (j0 + jj) * lda, acc[1][jj]);
+      }
+      if (i0 == j0 / 8 * 8) continue;  // a diagonal block: its columns hold its upper part
       Eigen::Matrix<double, 8, 4> tile;  // tile(ii, jj) = A(i0 + ii, j0 + jj)
       for (int jj = 0; jj < 4; ++jj) {
         tile.col(jj).head<4>() = acc[0][jj].matrix();
         tile.col(jj).tail<4>() = acc[1][jj].matrix();
       }
-      if (i0 >= j0 + 4 && i0 + 8 <= m && j0 + 4 <= m) {
-        // wholly below the diagonal and inside A: columns and mirrored rows as whole vectors
-        const Eigen::Matrix<double, 4, 8> mirrored = tile.transpose();
-        for (int jj = 0; jj < 4; ++jj)
-          Eigen::Map<Eigen::Matrix<double, 8, 1>>{a + i0 + (j0 + jj) * m} = tile.col(jj);
-        for (int ii = 0; ii < 8; ++ii)
-          Eigen::Map<Eigen::Matrix<double, 4, 1>>{a + j0 + (i0 + ii) * m} = mirrored.col(ii);
-        continue;
-      }
-      for (int jj = 0; jj < 4 && j0 + jj < m; ++jj) {
-        const int j = j0 + jj;
-        for (int ii = std::max(0, j - i0); ii < 8 && i0 + ii < m; ++ii) {
-          const int i = i0 + ii;
-          a[i + j * m] = a[j + i * m] = tile(ii, jj);
-        }
-      }
+      const Eigen::Matrix<double, 4, 8> mirrored = tile.transpose();
+      for (int ii = 0; ii < 8; ++ii)
+        Eigen::Map<Eigen::Matrix<double, 4, 1>>{a + j0 + (i0 + ii) * lda} = mirrored.col(ii);
     }
   }
 }
@@ -224,7 +222,8 @@ inline double project_single_row(int kind, double lambda, double bound) {
 // projected Gauss-Seidel on (A + R) λ = target − J v_free with the row constraints
 inline void solve_rows(const Model& model, Data& data) {
   const int m = data.row_count;
-  const Eigen::Map<const MatX<double>> a(data.delassus.data(), m, m);
+  const Eigen::Map<const MatX<double>, 0, Eigen::OuterStride<>> a(
+      data.delassus.data(), m, m, Eigen::OuterStride<>(delassus_stride(m)));
   auto w = data.row_velocity.head(m);
   auto lambda = data.row_lambda.head(m);
   auto w0 = data.row_free_velocity.head(m);
@@ -262,9 +261,15 @@ inline void solve_rows(const Model& model, Data& data) {
   for (int it = 0; it < model.contact.iterations; ++it) {
     double change = 0;
     ++data.solver_sweeps;
-    for (int r = 0; r < m; ++r) {
+    // The velocities of the rows after this one ride along in a register (`ahead`, four of
+    // them), moved by this row's impulse change directly: the sweep's chain from one row's
+    // impulse to the next row's step then skips the round trip of the whole w update through
+    // memory. Loads reach up to three entries past the last row: Data pads w's buffer, and A's
+    // buffer is longer than its m columns.
+    Chunk ahead = load_chunk(w.data());
+    for (int r = 0; r < m;) {
       const int kind = data.row_kind[static_cast<std::size_t>(r)];
-      const double step = (data.row_target[r] - w[r] - soft[r] * lambda[r]) * inv_diag[r];
+      const double step = (data.row_target[r] - ahead[0] - soft[r] * lambda[r]) * inv_diag[r];
       if (kind == normal_row) {
         const double dn = std::max(0.0, lambda[r] + step) - lambda[r];
         // the friction pair of this contact (seeing the new normal impulse), projected on the
@@ -272,23 +277,29 @@ inline void solve_rows(const Model& model, Data& data) {
         double t[2];
         for (int j = 0; j < 2; ++j) {
           const int rt = r + 1 + j;
-          const double wt = w[rt] + a(rt, r) * dn;
+          const double wt = ahead[1 + j] + a(rt, r) * dn;
           t[j] = lambda[rt] - (wt + soft[rt] * lambda[rt]) * inv_diag[rt];
         }
         project_on_cone(data.row_bound[r] * (lambda[r] + dn), t[0], t[1]);
         const double d[3] = {dn, t[0] - lambda[r + 1], t[1] - lambda[r + 2]};
+        ahead = load_chunk(w.data() + r + 3);
         if (d[0] != 0 || d[1] != 0 || d[2] != 0) {
+          ahead += load_chunk(a.col(r).data() + r + 3) * d[0] + load_chunk(a.col(r + 1).data() + r + 3) * d[1] +
+                   load_chunk(a.col(r + 2).data() + r + 3) * d[2];
           w += a.col(r) * d[0] + a.col(r + 1) * d[1] + a.col(r + 2) * d[2];
           for (int j = 0; j < 3; ++j) lambda[r + j] += d[j];
           change = std::max({change, std::abs(d[0]), std::abs(d[1]), std::abs(d[2])});
         }
-        r += 2;
+        r += 3;
       } else {
         const double d = project_single_row(kind, lambda[r] + step, data.row_bound[r]) - lambda[r];
+        ahead = load_chunk(w.data() + r + 1);
         if (d != 0) {
+          ahead += load_chunk(a.col(r).data() + r + 1) * d;
           apply(r, &d, 1);
           change = std::max(change, std::abs(d));
         }
+        r += 1;
       }
     }
     if (change < model.contact.tolerance) break;
@@ -383,7 +394,7 @@ inline StepStatus step(const Model& model, Data& data, const BoxTerrain& terrain
     const Index ld = data.jac.rows();
     detail::solve_lower_transpose_right(data.llt.matrixLLT(), data.jac.data(),
                                         data.scaled_jac.data(), ld, m);
-    // packed m × m at the front of the buffer: one env's solve stays in cache
+    // at the front of the buffer: one env's solve stays in cache
     detail::delassus_from_scaled_jacobian(data.scaled_jac.data(), ld, model.nv, m,
                                           data.delassus.data());
     data.row_velocity.head(m).noalias() = jac * data.v_free;
