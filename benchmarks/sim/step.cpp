@@ -1,7 +1,8 @@
 // anchors: mujoco
 // Physics steps per second of the reference stepper against MuJoCo 2.2.2 on the same G1
 // 12-DoF model (feet-only contact, dt 0.005, PD at the physics rate with the same gains), on
-// flat ground and on a 33-box stairs scene; and ReferenceSim's N-env scaling on 2 threads.
+// flat ground and on a 33-box stairs scene, the two timed in turn (the ratio is the median of
+// the pair-by-pair ratios); and ReferenceSim's N-env scaling on 2 threads.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -175,20 +176,26 @@ void single_thread(bool stairs, bool squat) {
   const std::string name = std::string("G1 feet-only, ") + (stairs ? "33-box stairs" : "flat") +
                            (squat ? ", squatting" : ", standing") + ", 1 thread";
   Ours ours(stairs, squat);
-  const double t_ours = bench::seconds_per_call([&] { ours.step(); });
-  std::printf("# ours: %d contacts, base z %.3f, %.1f solver sweeps per step\n",
-              ours.d.contact_count, ours.d.q[2],
-              static_cast<double>(ours.sweeps) / static_cast<double>(ours.steps));
+  const auto print_ours = [&] {
+    std::printf("# ours: %d contacts, base z %.3f, %.1f solver sweeps per step\n",
+                ours.d.contact_count, ours.d.q[2],
+                static_cast<double>(ours.sweeps) / static_cast<double>(ours.steps));
+  };
 #ifdef WMLOCO_HAVE_MUJOCO
   Mujoco mj(stairs, ours);
   if (!mj.m) {
     std::printf("# mujoco anchor failed to load; skipped\n");
     return;
   }
-  const double t_mj = bench::seconds_per_call([&] { mj.step(); });
+  // in turn, so the ratio holds while the machine's speed drifts
+  const bench::Paired t =
+      bench::paired_seconds_per_call([&] { ours.step(); }, [&] { mj.step(); });
+  print_ours();
   std::printf("# mujoco: %d contacts, base z %.3f\n", mj.d->ncon, mj.d->qpos[2]);
-  bench::report("sim_step", name, 1 / t_ours, 1 / t_mj, "mujoco_2.2.2", "steps/s");
+  bench::report("sim_step", name, 1 / t.a, 1 / t.b, "mujoco_2.2.2", "steps/s", t.ratio);
 #else
+  const double t_ours = bench::seconds_per_call([&] { ours.step(); });
+  print_ours();
   std::printf("# MuJoCo not found: anchor skipped; ours %.4g steps/s\n", 1 / t_ours);
 #endif
 }

@@ -234,12 +234,23 @@ inline void solve_rows(const Model& model, Data& data) {
   auto inv_diag = data.row_inv_diag.head(m), soft = data.row_softness.head(m);
   soft = reg * a.diagonal();
   inv_diag = ((1 + reg) * a.diagonal().array() + 1e-12).inverse();
-  // moves row r's impulse (and the contact's pair after it, for a normal row) by d
+  // moves row r's impulse (and the contact's pair after it, for a normal row) by d; w's update
+  // runs over whole chunks (the buffers are padded), without the tail handling of an Eigen
+  // expression over m entries
+  const Index lda = delassus_stride(m);
   const auto apply = [&](int r, const double* d, int n) {
-    for (int j = 0; j < n; ++j) {
-      w += a.col(r + j) * d[j];
-      lambda[r + j] += d[j];
+    double* wp = w.data();
+    const double* col = a.data() + r * lda;
+    if (n == 3) {
+      for (int i = 0; i < m; i += 4)
+        store_chunk(wp + i, load_chunk(wp + i) + load_chunk(col + i) * d[0] +
+                                load_chunk(col + lda + i) * d[1] +
+                                load_chunk(col + 2 * lda + i) * d[2]);
+    } else {
+      for (int i = 0; i < m; i += 4)
+        store_chunk(wp + i, load_chunk(wp + i) + load_chunk(col + i) * d[0]);
     }
+    for (int j = 0; j < n; ++j) lambda[r + j] += d[j];
   };
   // ½ λᵀ(A + R)λ − (target − w0)ᵀλ, using A λ = w − w0: what the sweeps descend
   // (one vectorised reduction: a scalar loop's chain of dependent adds cost 10 % of the solve)
@@ -286,8 +297,7 @@ inline void solve_rows(const Model& model, Data& data) {
         if (d[0] != 0 || d[1] != 0 || d[2] != 0) {
           ahead += load_chunk(a.col(r).data() + r + 3) * d[0] + load_chunk(a.col(r + 1).data() + r + 3) * d[1] +
                    load_chunk(a.col(r + 2).data() + r + 3) * d[2];
-          w += a.col(r) * d[0] + a.col(r + 1) * d[1] + a.col(r + 2) * d[2];
-          for (int j = 0; j < 3; ++j) lambda[r + j] += d[j];
+          apply(r, d, 3);
           change = std::max({change, std::abs(d[0]), std::abs(d[1]), std::abs(d[2])});
         }
         r += 3;
