@@ -132,6 +132,22 @@ using Chunk = Eigen::Array<double, 4, 1>;
 inline Chunk load_chunk(const double* p) { return Eigen::Map<const Chunk>(p); }
 inline void store_chunk(double* p, const Chunk& c) { Eigen::Map<Chunk>{p} = c; }
 
+// y += M x for a column-major m × n matrix M (leading dimension ld), four rows at a time
+// (rows past m up to the next multiple of 4 too: the buffers are padded): at a few dozen rows
+// Eigen's general GEMV spends more on its dispatch than on the products.
+inline void add_product(const double* mat, Index ld, int m, Index n, const double* x, double* y) {
+  for (int i = 0; i < m; i += 4) {
+    Chunk even = load_chunk(y + i), odd = Chunk::Zero();
+    Index k = 0;
+    for (; k + 1 < n; k += 2) {
+      even += load_chunk(mat + k * ld + i) * x[k];
+      odd += load_chunk(mat + (k + 1) * ld + i) * x[k + 1];
+    }
+    if (k < n) even += load_chunk(mat + k * ld + i) * x[k];
+    store_chunk(y + i, even + odd);
+  }
+}
+
 // X = J L⁻ᵀ for the lower factor L (J, X: leading dimension ld). Rows are independent,
 // x_k = (j_k − Σ_{i<k} L_ki x_i) / L_kk, so sixteen rows at a time run as eight independent
 // chains (four chunks, two partial sums each). At these sizes (nv 18, a few dozen rows) the
@@ -228,7 +244,7 @@ inline void solve_rows(const Model& model, Data& data) {
   auto lambda = data.row_lambda.head(m);
   auto w0 = data.row_free_velocity.head(m);
   w0 = w;
-  w.noalias() += a * lambda;  // warm start
+  add_product(a.data(), delassus_stride(m), m, m, lambda.data(), w.data());  // warm start
   // the per-row constants of every sweep: divisions are off the sweep's dependency chain
   const double reg = model.contact.regularisation;
   auto inv_diag = data.row_inv_diag.head(m), soft = data.row_softness.head(m);
@@ -399,7 +415,6 @@ inline StepStatus step(const Model& model, Data& data, const BoxTerrain& terrain
   if (m == 0) data.warm_contact_count = 0;
   if (m > 0) {
     // with M̃ = L Lᵀ: X = J L⁻ᵀ, Delassus J M̃⁻¹ Jᵀ = X Xᵀ, correction M̃⁻¹ Jᵀ λ = L⁻ᵀ (Xᵀ λ)
-    auto jac = data.jac.topRows(m);
     auto x = data.scaled_jac.topRows(m);
     const Index ld = data.jac.rows();
     detail::solve_lower_transpose_right(data.llt.matrixLLT(), data.jac.data(),
@@ -407,7 +422,9 @@ inline StepStatus step(const Model& model, Data& data, const BoxTerrain& terrain
     // at the front of the buffer: one env's solve stays in cache
     detail::delassus_from_scaled_jacobian(data.scaled_jac.data(), ld, model.nv, m,
                                           data.delassus.data());
-    data.row_velocity.head(m).noalias() = jac * data.v_free;
+    data.row_velocity.head((m + 3) / 4 * 4).setZero();
+    detail::add_product(data.jac.data(), ld, m, model.nv, data.v_free.data(),
+                        data.row_velocity.data());
     detail::solve_rows(model, data);
     detail::store_warm_start(data);
     data.rhs.noalias() = x.transpose() * data.row_lambda.head(m);
