@@ -238,13 +238,14 @@ inline double project_single_row(int kind, double lambda, double bound) {
 // projected Gauss-Seidel on (A + R) λ = target − J v_free with the row constraints
 inline void solve_rows(const Model& model, Data& data) {
   const int m = data.row_count;
-  const Eigen::Map<const MatX<double>, 0, Eigen::OuterStride<>> a(
-      data.delassus.data(), m, m, Eigen::OuterStride<>(delassus_stride(m)));
+  const Index lda = delassus_stride(m);
+  const Eigen::Map<const MatX<double>, 0, Eigen::OuterStride<>> a(data.delassus.data(), m, m,
+                                                                  Eigen::OuterStride<>(lda));
   auto w = data.row_velocity.head(m);
   auto lambda = data.row_lambda.head(m);
   auto w0 = data.row_free_velocity.head(m);
   w0 = w;
-  add_product(a.data(), delassus_stride(m), m, m, lambda.data(), w.data());  // warm start
+  add_product(a.data(), lda, m, m, lambda.data(), w.data());  // warm start
   // the per-row constants of every sweep: divisions are off the sweep's dependency chain
   const double reg = model.contact.regularisation;
   auto inv_diag = data.row_inv_diag.head(m), soft = data.row_softness.head(m);
@@ -253,7 +254,6 @@ inline void solve_rows(const Model& model, Data& data) {
   // moves row r's impulse (and the contact's pair after it, for a normal row) by d; w's update
   // runs over whole chunks (the buffers are padded), without the tail handling of an Eigen
   // expression over m entries
-  const Index lda = delassus_stride(m);
   const auto apply = [&](int r, const double* d, int n) {
     double* wp = w.data();
     const double* col = a.data() + r * lda;
@@ -311,7 +311,8 @@ inline void solve_rows(const Model& model, Data& data) {
         const double d[3] = {dn, t[0] - lambda[r + 1], t[1] - lambda[r + 2]};
         ahead = load_chunk(w.data() + r + 3);
         if (d[0] != 0 || d[1] != 0 || d[2] != 0) {
-          ahead += load_chunk(a.col(r).data() + r + 3) * d[0] + load_chunk(a.col(r + 1).data() + r + 3) * d[1] +
+          ahead += load_chunk(a.col(r).data() + r + 3) * d[0] +
+                   load_chunk(a.col(r + 1).data() + r + 3) * d[1] +
                    load_chunk(a.col(r + 2).data() + r + 3) * d[2];
           apply(r, d, 3);
           change = std::max({change, std::abs(d[0]), std::abs(d[1]), std::abs(d[2])});
