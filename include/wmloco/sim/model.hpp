@@ -201,7 +201,8 @@ struct Data {
     const int padded_rows = (max_rows + 15) / 16 * 16;
     jac = MatX<double>::Zero(padded_rows, nv);
     scaled_jac = MatX<double>::Zero(padded_rows, nv);
-    delassus = MatX<double>::Zero(padded_rows, padded_rows);
+    // one spare column: the sweep's look-ahead reads up to three entries past A's last one
+    delassus = MatX<double>::Zero(padded_rows, padded_rows + 1);
     row_target = VecX<double>::Zero(max_rows);
     row_lambda = VecX<double>::Zero(max_rows);
     row_velocity = VecX<double>::Zero(max_rows + 4);  // the sweep reads 3 past the last row

@@ -292,7 +292,7 @@ inline void solve_rows(const Model& model, Data& data) {
     // them), moved by this row's impulse change directly: the sweep's chain from one row's
     // impulse to the next row's step then skips the round trip of the whole w update through
     // memory. Loads reach up to three entries past the last row: Data pads w's buffer, and A's
-    // buffer is longer than its m columns.
+    // buffer has a spare column past the largest A it can hold.
     Chunk ahead = load_chunk(w.data());
     for (int r = 0; r < m;) {
       const int kind = data.row_kind[static_cast<std::size_t>(r)];
