@@ -291,38 +291,52 @@ inline void solve_rows(const Model& model, Data& data) {
     // The velocities of the rows after this one ride along in a register (`ahead`, four of
     // them), moved by this row's impulse change directly: the sweep's chain from one row's
     // impulse to the next row's step then skips the round trip of the whole w update through
-    // memory. Loads reach up to three entries past the last row: Data pads w's buffer, and A's
-    // buffer has a spare column past the largest A it can hold.
+    // memory. The chain is kept short: each row's step is split into a part free of its
+    // velocity (computed off the chain) and ahead's entry times 1/A_rr; the next rows' velocities
+    // are loaded one by one (a four-wide load straddling two of the last update's stores cannot
+    // be forwarded from them and stalls) and moved by the new impulses less the old ones (the
+    // old products are off the chain). Loads reach up to three entries past the last row: Data
+    // pads w's buffer, and A's buffer has a spare column past the largest A it can hold.
+    // (Sweeping the 384 solves of 64 G1 envs on stairs: 12 % faster than computing the step
+    // and the update from the differences.)
     Chunk ahead = load_chunk(w.data());
     for (int r = 0; r < m;) {
       const int kind = data.row_kind[static_cast<std::size_t>(r)];
-      const double step = (data.row_target[r] - ahead[0] - soft[r] * lambda[r]) * inv_diag[r];
+      const double free_step = lambda[r] + (data.row_target[r] - soft[r] * lambda[r]) * inv_diag[r];
+      const double* wn = w.data();
       if (kind == normal_row) {
-        const double dn = std::max(0.0, lambda[r] + step) - lambda[r];
+        const double normal = std::max(0.0, free_step - ahead[0] * inv_diag[r]);
+        const double dn = normal - lambda[r];
         // the friction pair of this contact (seeing the new normal impulse), projected on the
         // cone ‖λₜ‖ ≤ μ λₙ; the three rows then update w together
         double t[2];
         for (int j = 0; j < 2; ++j) {
           const int rt = r + 1 + j;
-          const double wt = ahead[1 + j] + a(rt, r) * dn;
-          t[j] = lambda[rt] - (wt + soft[rt] * lambda[rt]) * inv_diag[rt];
+          const double free_t = lambda[rt] - (ahead[1 + j] + soft[rt] * lambda[rt]) * inv_diag[rt];
+          t[j] = free_t - (a(rt, r) * inv_diag[rt]) * dn;
         }
-        project_on_cone(data.row_bound[r] * (lambda[r] + dn), t[0], t[1]);
+        project_on_cone(data.row_bound[r] * normal, t[0], t[1]);
         const double d[3] = {dn, t[0] - lambda[r + 1], t[1] - lambda[r + 2]};
-        ahead = load_chunk(w.data() + r + 3);
+        ahead = Chunk(wn[r + 3], wn[r + 4], wn[r + 5], wn[r + 6]);
         if (d[0] != 0 || d[1] != 0 || d[2] != 0) {
-          ahead += load_chunk(a.col(r).data() + r + 3) * d[0] +
-                   load_chunk(a.col(r + 1).data() + r + 3) * d[1] +
-                   load_chunk(a.col(r + 2).data() + r + 3) * d[2];
+          const double* col = a.col(r).data() + r + 3;
+          ahead += load_chunk(col) * dn;
+          ahead -= load_chunk(col + lda) * lambda[r + 1] + load_chunk(col + 2 * lda) * lambda[r + 2];
+          ahead += load_chunk(col + lda) * t[0];
+          ahead += load_chunk(col + 2 * lda) * t[1];
           apply(r, d, 3);
           change = std::max({change, std::abs(d[0]), std::abs(d[1]), std::abs(d[2])});
         }
         r += 3;
       } else {
-        const double d = project_single_row(kind, lambda[r] + step, data.row_bound[r]) - lambda[r];
-        ahead = load_chunk(w.data() + r + 1);
+        const double next =
+            project_single_row(kind, free_step - ahead[0] * inv_diag[r], data.row_bound[r]);
+        const double d = next - lambda[r];
+        ahead = Chunk(wn[r + 1], wn[r + 2], wn[r + 3], wn[r + 4]);
         if (d != 0) {
-          ahead += load_chunk(a.col(r).data() + r + 1) * d;
+          const Chunk col = load_chunk(a.col(r).data() + r + 1);
+          ahead -= col * lambda[r];
+          ahead += col * next;
           apply(r, &d, 1);
           change = std::max(change, std::abs(d));
         }
