@@ -110,6 +110,44 @@ TEST_CASE("spatial index equals brute force on random rays and points", "[terrai
   }
 }
 
+TEMPLATE_TEST_CASE("heights of a point batch equal brute force, point by point", "[terrain][index]",
+                   float, double) {
+  using S = TestType;
+  core::Rng rng(17);
+  const World<S> w = test_world<S>(5);
+  const auto boxes = random_boxes<S>(150, rng);
+  const BoxIndex<S> random_index(boxes, S(0.5));
+  const S nan = std::numeric_limits<S>::quiet_NaN();
+  // clusters the size of a sole and of a height scan, and points spread over the whole world
+  // (off it too), with counts that leave partial groups of eight
+  for (const S spread : {S(0.1), S(1.5), S(100)}) {
+    for (const int n : {1, 7, 8, 100, 187}) {
+      MatX<S> pts(3, n);
+      const S cx = rng.uniform<S>(0, 80), cy = rng.uniform<S>(0, 32);
+      for (int i = 0; i < n; ++i)
+        pts.col(i) << cx + spread * rng.uniform<S>(-1, 1), cy + spread * rng.uniform<S>(-1, 1),
+            rng.uniform<S>(-1, 1);
+      if (n > 2) pts(1, 2) = nan;  // reads −∞, like height_at
+      std::vector<S> got(static_cast<std::size_t>(n), S(7));
+      w.heights_at(pts, got.data());
+      for (int i = 0; i < n; ++i) {
+        INFO("spread " << spread << ", " << n << " points, point " << i);
+        CHECK(got[std::size_t(i)] == brute_height_at(w.boxes(), pts(0, i), pts(1, i)));
+      }
+      // overlapping random boxes: the highest of several covering boxes wins
+      pts.row(0) = pts.row(0) / S(8);
+      pts.row(1) = (pts.row(1).array() - cy).matrix() / S(3) + RowVecX<S>::Constant(n, S(5));
+      random_index.heights_at(pts.topRows(2), got.data());
+      for (int i = 0; i < n; ++i) {
+        INFO("random boxes, spread " << spread << ", " << n << " points, point " << i);
+        CHECK(got[std::size_t(i)] == brute_height_at(boxes, pts(0, i), pts(1, i)));
+      }
+    }
+  }
+  MatX<S> none(2, 0);
+  w.heights_at(none, nullptr);  // nothing to do, nothing read
+}
+
 TEST_CASE("a rectangle query visits each overlapping box exactly once", "[terrain][index]") {
   using S = double;
   core::Rng rng(8);

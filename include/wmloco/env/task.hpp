@@ -566,14 +566,15 @@ class LocomotionTask {
     // support ratio: sole points within the contact band of the surface under them
     const double lo = cfg_.zones.contact_lo, hi = cfg_.zones.contact_hi;
     pool_.parallel_for(n_, [&](Index begin, Index end, int) {
+      VecX<double> ground(p);
       for (Index e = begin; e < end; ++e)
         for (int f = 0; f < 2; ++f) {
           int supported = 0, pit = 0;
           const Index base = (2 * e + f) * p;
+          world_.heights_at(points_.middleCols(base, p), ground.data());
           for (Index i = 0; i < p; ++i) {
-            const auto pt = points_.col(base + i);
-            const double h = world_.height_at(pt.x(), pt.y());
-            const double dz = pt.z() - h;
+            const double h = ground[i];
+            const double dz = points_(2, base + i) - h;
             supported += dz >= lo && dz <= hi;
             pit += h < -cfg_.pit_depth;
           }
@@ -896,6 +897,8 @@ class LocomotionTask {
     const ConstMatRef<double> force = sim_.contact_forces();
     const bool noisy = o.noise_level > 0;
     pool_.parallel_for(n_, [&](Index begin, Index end, int) {
+      MatX<double> scan(2, Index(o.height_nx) * o.height_ny);
+      VecX<double> ground(scan.cols());
       for (Index e = begin; e < end; ++e) {
         auto f = frame_.col(e);
         f.head(j_) = (q.col(e) - q0_.col(0)) * o.dof_pos;
@@ -909,16 +912,19 @@ class LocomotionTask {
         auto p = obs.privileged.col(e);
         p.head(3) = (v.col(e) * o.lin_vel).template cast<S>();
         const double c = std::cos(yaw_(0, e)), sn = std::sin(yaw_(0, e));
-        Index row = 3;
+        Index k = 0;
         for (int ix = 0; ix < o.height_nx; ++ix)
-          for (int iy = 0; iy < o.height_ny; ++iy) {
+          for (int iy = 0; iy < o.height_ny; ++iy, ++k) {
             const double dx = grid(o.height_x_lo, o.height_x_hi, ix, o.height_nx);
             const double dy = grid(o.height_y_lo, o.height_y_hi, iy, o.height_ny);
-            const double x = pos(0, e) + c * dx - sn * dy, y = pos(1, e) + sn * dx + c * dy;
-            double h = world_.height_at(x, y);
-            if (!std::isfinite(h)) h = -cfg_.terrain.world.tile.pit_depth;
-            p(row++) = S(std::clamp(pos(2, e) - 0.5 - h, -1.0, 1.0) * o.height);
+            scan.col(k) << pos(0, e) + c * dx - sn * dy, pos(1, e) + sn * dx + c * dy;
           }
+        world_.heights_at(scan, ground.data());
+        Index row = 3;
+        for (k = 0; k < scan.cols(); ++k) {
+          const double h = std::isfinite(ground[k]) ? ground[k] : -cfg_.terrain.world.tile.pit_depth;
+          p(row++) = S(std::clamp(pos(2, e) - 0.5 - h, -1.0, 1.0) * o.height);
+        }
         for (int ft = 0; ft < 2; ++ft)
           p(row++) = S(force.col(e).segment<3>(3 * feet_[std::size_t(ft)]).norm() >
                                cfg_.contact_threshold

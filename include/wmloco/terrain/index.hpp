@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <type_traits>
 #include <vector>
 
 #include <wmloco/core/check.hpp>
@@ -285,6 +286,41 @@ class BoxIndex {
       if (x >= b.lo[0] && x <= b.hi[0] && y >= b.lo[1] && y <= b.hi[1]) h = std::max(h, b.hi[2]);
     }
     return h;
+  }
+
+  /// `height_at` of every column of `points` (rows 0 and 1: x and y; further rows are ignored)
+  /// into `out` (points.cols() values). For clustered points (a sole's grid, a height scan): the
+  /// boxes over their bounding rectangle are visited once, each tested against eight points at
+  /// a time without branches, instead of a cell lookup and a loop over the cell's boxes per
+  /// point. Equals `brute_height_at` per point (NaN coordinates read −∞).
+  void heights_at(std::type_identity_t<Eigen::Ref<const MatX<S>>> points, S* out) const {
+    WMLOCO_REQUIRE(points.rows() >= 2, "heights_at: points need rows x and y, got ",
+                   points.rows(), " rows");
+    constexpr S inf = std::numeric_limits<S>::infinity();
+    const Index n = points.cols(), groups = (n + lanes - 1) / lanes;
+    // eight points side by side with their running height; padding lanes hold NaN, which no
+    // box covers
+    struct alignas(lanes * sizeof(S)) Points {
+      Lanes x, y, top;
+    };
+    thread_local std::vector<Points> scratch;
+    const Lanes nan = Lanes{} + std::numeric_limits<S>::quiet_NaN();
+    scratch.assign(static_cast<std::size_t>(groups), Points{nan, nan, Lanes{} - inf});
+    S x0 = inf, x1 = -inf, y0 = inf, y1 = -inf;
+    for (Index i = 0; i < n; ++i) {
+      const S x = points(0, i), y = points(1, i);
+      Points& g = scratch[static_cast<std::size_t>(i / lanes)];
+      g.x[i % lanes] = x;
+      g.y[i % lanes] = y;
+      x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+    }
+    visit_rect_unique(x0, x1, y0, y1, [&](int, const Packed& b) {
+      for (Points& g : scratch) {
+        const auto covers = (g.x >= b.lo[0]) & (g.x <= b.hi[0]) & (g.y >= b.lo[1]) & (g.y <= b.hi[1]);
+        g.top = covers & (b.hi[2] > g.top) ? b.hi[2] : g.top;
+      }
+    });
+    for (Index i = 0; i < n; ++i) out[i] = scratch[static_cast<std::size_t>(i / lanes)].top[i % lanes];
   }
 
   /// Whether p lies in a solid (closed boxes). Equals `brute_inside`.

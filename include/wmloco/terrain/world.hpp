@@ -5,6 +5,7 @@
 /// `HeightQueryable`.
 
 #include <cstdint>
+#include <type_traits>
 #include <vector>
 
 #include <wmloco/core/check.hpp>
@@ -74,6 +75,11 @@ class World {
   S raycast(const core::Ray<S>& ray, S t_max) const { return index_.raycast(ray, t_max); }
   /// `HeightQueryable`: highest solid top at (x, y), or −∞ off the terrain.
   S height_at(S x, S y) const { return index_.height_at(x, y); }
+  /// `height_at` of every column of `points` (rows x, y, …) into `out`, faster for clustered
+  /// points (`BoxIndex::heights_at`).
+  void heights_at(std::type_identity_t<Eigen::Ref<const MatX<S>>> points, S* out) const {
+    index_.heights_at(points, out);
+  }
   /// Whether p is in a solid.
   bool inside(const Vec3<S>& p) const { return index_.inside(p); }
   /// Signed distance to the solid (exact outside; inside, minus the deepest single-box depth).
