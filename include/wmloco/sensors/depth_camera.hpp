@@ -178,17 +178,21 @@ class DepthCamera {
     const S far = config_.far;
     const int groups = (w + L - 1) / L;  // lane groups per window row
     // per row and group: the inverse direction x, y, z and the best t so far; padding lanes
-    // repeat the row's last pixel
+    // repeat the row's last pixel. The inverses are divided eight at a time (one at a time,
+    // they were half of the render).
     thread_local std::vector<Lanes> lanes;
     lanes.resize(std::size_t(h) * std::size_t(groups) * 4);
     for (int r = 0; r < h; ++r)
       for (int g = 0; g < groups; ++g) {
         Lanes* q = &lanes[(std::size_t(r) * std::size_t(groups) + std::size_t(g)) * 4];
-        for (int l = 0; l < L; ++l) {
-          const Vec3<S> d = world_direction(rotation, u0 + std::min(g * L + l, w - 1), v0 + r);
-          for (int a = 0; a < 3; ++a) q[a][l] = S(1) / d[a];
-          q[3][l] = inf;
-        }
+        Vec3<S> d[L];
+        for (int l = 0; l < L; ++l)
+          d[l] = world_direction(rotation, u0 + std::min(g * L + l, w - 1), v0 + r);
+        // built in registers: lanes stored one by one and loaded whole would stall the load
+        static_assert(L == 8, "the lane initialiser below lists eight directions");
+        for (int a = 0; a < 3; ++a)
+          q[a] = S(1) / Lanes{d[0][a], d[1][a], d[2][a], d[3][a], d[4][a], d[5][a], d[6][a], d[7][a]};
+        q[3] = Lanes{} + inf;
       }
     // the view volume's xy and z bounds: the apex and the far ends of the corner rays
     Vec3<S> lo = o, hi = o;
