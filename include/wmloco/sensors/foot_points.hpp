@@ -83,8 +83,10 @@ void foot_points_world(const FootPoints<S>& grid, std::span<const core::Pose<S>>
     for (Index f = begin; f < end; ++f) {
       const auto& pose = feet[static_cast<std::size_t>(f)];
       const Mat3<S> r = pose.rotation.toRotationMatrix();
-      out.middleCols(f * p, p).noalias() = r * grid.local();
-      out.middleCols(f * p, p).colwise() += pose.position;
+      // point by point at fixed size: a 3 × 3 by 3 × P product goes through Eigen's GEMM
+      for (Index i = 0; i < p; ++i)
+        out.template block<3, 1>(0, f * p + i) =
+            r * grid.local().template block<3, 1>(0, i) + pose.position;
     }
   });
 }
@@ -112,12 +114,11 @@ void foot_points_world(const FootPoints<S>& grid, std::span<const core::Pose<S>>
       Mat3<S> wx;
       wx << 0, -angular[i].z(), angular[i].y(), angular[i].z(), 0, -angular[i].x(), -angular[i].y(),
           angular[i].x(), 0;
-      auto pf = pos.middleCols(f * p, p);
-      auto vf = vel.middleCols(f * p, p);
-      pf.noalias() = r * grid.local();
-      vf.noalias() = wx * pf;
-      vf.colwise() += linear[i];
-      pf.colwise() += feet[i].position;
+      for (Index k = 0; k < p; ++k) {  // point by point, as above
+        const Vec3<S> arm = r * grid.local().template block<3, 1>(0, k);
+        pos.template block<3, 1>(0, f * p + k) = arm + feet[i].position;
+        vel.template block<3, 1>(0, f * p + k) = wx * arm + linear[i];
+      }
     }
   });
 }
