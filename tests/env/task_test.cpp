@@ -328,7 +328,7 @@ TEST_CASE("domain randomisation: on in training, off in evaluation", "[env]") {
       CHECK(r.task.friction_of(e) <= 1.25);
       CHECK(r.task.added_mass_of(e) >= -1.0);
       CHECK(r.task.added_mass_of(e) <= 3.0);
-      CHECK(r.sim.model(e).bodies[0].inertia.mass ==
+      CHECK(r.sim.state(e).base_mass ==
             Approx(g1().model.bodies[0].inertia.mass + r.task.added_mass_of(e)));
     }
     r.hold(2);
@@ -343,7 +343,7 @@ TEST_CASE("domain randomisation: on in training, off in evaluation", "[env]") {
   CHECK(r.task.pushes() == 0);
   for (Index k = 0; k < 4; ++k) {
     CHECK(std::isnan(r.task.friction_of(k)));
-    CHECK(r.sim.model(k).bodies[0].inertia.mass == g1().model.bodies[0].inertia.mass);
+    CHECK(r.sim.state(k).base_mass == g1().model.bodies[0].inertia.mass);
   }
   CHECK(r.task.world().tiles().size() == 1);
 }

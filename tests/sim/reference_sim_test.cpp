@@ -50,8 +50,8 @@ MatX<double> rollout(int threads, Index n, std::uint64_t seed) {
   }
   MatX<double> state(19 + 18, n);
   for (Index e = 0; e < n; ++e) {
-    state.col(e).head(19) = s.data(e).q;
-    state.col(e).tail(18) = s.data(e).v;
+    state.col(e).head(19) = s.state(e).q;
+    state.col(e).tail(18) = s.state(e).v;
   }
   return state;
 }
@@ -84,7 +84,7 @@ TEST_CASE("ReferenceSim read-backs agree with the physics state", "[sim][referen
   s.step(targets);
   CHECK(s.time()[0] == Approx(26 * 0.02));
   for (Index e = 0; e < 2; ++e) {
-    const sim::Data& d = s.data(e);
+    const sim::ReferenceSim::EnvState& d = s.state(e);
     const Quatd rot(d.q[3], d.q[4], d.q[5], d.q[6]);
     CHECK((s.base_lin_vel_world().col(e) - rot * s.base_lin_vel_base().col(e)).norm() < 1e-12);
     CHECK((s.base_ang_vel_world().col(e) - rot * s.base_ang_vel_base().col(e)).norm() < 1e-12);
@@ -157,7 +157,7 @@ TEST_CASE("ReferenceSim domain randomisation: friction and added base mass act p
     return s.contact_forces()(3 * g.left_foot + 2, e) + s.contact_forces()(3 * g.right_foot + 2, e);
   };
   CHECK(weight(1) - weight(0) == Approx(5.0 * 9.81).epsilon(0.05));
-  CHECK(s.model(1).total_mass() == Approx(g.model.total_mass() + 5));
+  CHECK(s.state(1).base_mass == Approx(g.model.bodies[0].inertia.mass + 5));
   // frictionless feet under a sideways push slide; μ = 1 ones stop
   sim::ReferenceSim f(g, {.num_envs = 2});
   f.load_terrain(flat(), 1.0);

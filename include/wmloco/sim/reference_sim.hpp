@@ -1,8 +1,13 @@
 #pragma once
 /// \file `sim::ReferenceSim`: N envs of one floating-base robot on the reference stepper,
-/// satisfying `env::RobotSim`. Envs run in parallel on a `core::ThreadPool`; each env touches
-/// only its own `Model` copy and `Data`, so results are bit-identical for any thread count.
+/// satisfying `env::RobotSim`. Envs run in parallel on a `core::ThreadPool`. An env owns only
+/// what it carries from one step to the next (`EnvState`: configuration, velocities, time, warm
+/// start, base mass); the stepper's scratch (`Data`: kinematics, Jacobian rows, the Delassus
+/// matrix, …, rewritten by every step) and the `Model` are kept once per worker thread, so one
+/// copy stays in cache however many envs there are. A step reads nothing of the scratch it did
+/// not write, so results are bit-identical for any thread count.
 
+#include <algorithm>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -30,6 +35,18 @@ struct ReferenceSimConfig {
 
 class ReferenceSim : public env::SimReadback {
  public:
+  /// What one env carries from one step to the next.
+  struct EnvState {
+    VecX<double> q;                        ///< positions (nq)
+    VecX<double> v;                        ///< velocities (nv)
+    double time = 0;                       ///< simulated time [s]
+    double base_mass = 0;                  ///< the base's mass, randomised addition included [kg]
+    int warm_contact_count = 0;            ///< contacts of the last step (the warm start)
+    std::vector<Contact> warm_contacts;    ///< capacity max_contacts
+    VecX<double> warm_contact_lambda;      ///< their impulses (3 per contact)
+    VecX<double> warm_dry_lambda;          ///< the dry-friction impulses per dof (nv)
+  };
+
   /// Friction, added base mass and pushes are all supported.
   static constexpr env::SimCapabilities capabilities{true, true, true};
 
@@ -52,9 +69,12 @@ class ReferenceSim : public env::SimReadback {
     for (const auto& b : model.bodies) body_names_.push_back(b.name);
     base_mass_ = model.bodies[0].inertia.mass;
     const auto n = static_cast<std::size_t>(cfg.num_envs);
-    models_.assign(n, model);
-    datas_.reserve(n);
-    for (std::size_t e = 0; e < n; ++e) datas_.emplace_back(model);
+    models_.assign(static_cast<std::size_t>(pool_.size()), model);
+    for (int t = 0; t < pool_.size(); ++t) work_.emplace_back(model);
+    const Data& fresh = work_[0];
+    EnvState s{fresh.q, fresh.v, fresh.time, base_mass_, 0, fresh.warm_contacts,
+               fresh.warm_contact_lambda, fresh.warm_dry_lambda};
+    states_.assign(n, s);
     friction_.assign(n, 1.0);
     friction_set_.assign(n, 0);
     const Index nb = model.body_count(), ne = cfg.num_envs;
@@ -99,21 +119,20 @@ class ReferenceSim : public env::SimReadback {
       const Index e = envs[static_cast<std::size_t>(i)];
       WMLOCO_REQUIRE(e >= 0 && e < num_envs(), "ReferenceSim::reset: env ", e, " out of range");
       const auto ue = static_cast<std::size_t>(e);
-      const Model& m = models_[ue];
-      Data& d = datas_[ue];
-      d.q = m.q0;
-      d.q.head<3>() = base_pose.col(i).head<3>();
+      const Model& m = models_[0];
+      EnvState& st = states_[ue];
+      st.q = m.q0;
+      st.q.head<3>() = base_pose.col(i).head<3>();
       const Vec4<double> quat = base_pose.col(i).tail<4>();
       WMLOCO_REQUIRE(quat.norm() > 1e-9, "ReferenceSim::reset: zero quaternion for env ", e);
-      d.q.segment<4>(3) = quat.normalized();
+      st.q.segment<4>(3) = quat.normalized();
       for (Index j = 0; j < num_joints(); ++j)
-        d.q[m.bodies[static_cast<std::size_t>(m.actuators[static_cast<std::size_t>(j)].body)]
-                .q_index] = joint_pos(j, i);
-      d.v.setZero();
-      d.time = 0;
-      d.warm_contact_count = 0;  // a reset env behaves like a fresh one
-      d.warm_dry_lambda.setZero();
-      for (auto& f : d.contact_force) f.setZero();
+        st.q[m.bodies[static_cast<std::size_t>(m.actuators[static_cast<std::size_t>(j)].body)]
+                 .q_index] = joint_pos(j, i);
+      st.v.setZero();
+      st.time = 0;
+      st.warm_contact_count = 0;  // a reset env behaves like a fresh one
+      st.warm_dry_lambda.setZero();
       applied_.col(e).setZero();
       contact_.col(e).setZero();
       blown_[ue] = 0;
@@ -133,8 +152,8 @@ class ReferenceSim : public env::SimReadback {
                          joint_names_[static_cast<std::size_t>(j)], "' in env ", e, " is ",
                          targets(j, e));
     }
-    pool_.parallel_for(num_envs(), [&](Index begin, Index end, int) {
-      for (Index e = begin; e < end; ++e) step_env(e, targets.col(e));
+    pool_.parallel_for(num_envs(), [&](Index begin, Index end, int thread) {
+      for (Index e = begin; e < end; ++e) step_env(e, targets.col(e), thread);
     });
   }
 
@@ -150,16 +169,15 @@ class ReferenceSim : public env::SimReadback {
     check_env(env, "set_added_base_mass");
     WMLOCO_REQUIRE(base_mass_ + kg > 0 && std::isfinite(kg),
                    "ReferenceSim::set_added_base_mass: base mass would be ", base_mass_ + kg);
-    models_[static_cast<std::size_t>(env)].bodies[0].inertia.mass = base_mass_ + kg;
+    states_[static_cast<std::size_t>(env)].base_mass = base_mass_ + kg;
   }
   /// Changes env `env`'s base linear velocity by `dv` (world frame) [m/s].
   void push(Index env, const Vec3<double>& dv) {
     check_env(env, "push");
     WMLOCO_REQUIRE(dv.allFinite(), "ReferenceSim::push: non-finite velocity change");
-    const auto ue = static_cast<std::size_t>(env);
-    Data& d = datas_[ue];
-    const Quatd rot(d.q[3], d.q[4], d.q[5], d.q[6]);
-    d.v.segment<3>(3) += rot.normalized().conjugate() * dv;
+    EnvState& st = states_[static_cast<std::size_t>(env)];
+    const Quatd rot(st.q[3], st.q[4], st.q[5], st.q[6]);
+    st.v.segment<3>(3) += rot.normalized().conjugate() * dv;
     publish(env);
   }
 
@@ -173,13 +191,13 @@ class ReferenceSim : public env::SimReadback {
     readback_fields(a);
     a.field("sim/applied", applied_);
     std::vector<int> warm_pairs;  // (geom, box) of the warm-start contacts
-    for (std::size_t e = 0; e < datas_.size(); ++e) {
-      Data& d = datas_[e];
+    for (std::size_t e = 0; e < states_.size(); ++e) {
+      EnvState& d = states_[e];
       core::PrefixedArchive<Archive> p{a, "sim/env" + std::to_string(e) + "/"};
       p.field("q", d.q);
       p.field("v", d.v);
       p.field("time", d.time);
-      p.field("base_mass", models_[e].bodies[0].inertia.mass);
+      p.field("base_mass", d.base_mass);
       p.field("warm_count", d.warm_contact_count);
       warm_pairs.resize(2 * d.warm_contacts.size());
       for (std::size_t k = 0; k < d.warm_contacts.size(); ++k) {
@@ -196,10 +214,8 @@ class ReferenceSim : public env::SimReadback {
     }
   }
 
-  /// The physics state of one env (for tests and tools).
-  const Data& data(Index env) const { return datas_[static_cast<std::size_t>(env)]; }
-  /// The model of one env (its base mass may carry a randomised addition).
-  const Model& model(Index env) const { return models_[static_cast<std::size_t>(env)]; }
+  /// What env `env` carries from one step to the next (for tests and tools).
+  const EnvState& state(Index env) const { return states_[static_cast<std::size_t>(env)]; }
 
  private:
   ReferenceSimConfig cfg_;
@@ -207,8 +223,9 @@ class ReferenceSim : public env::SimReadback {
   VecX<double> kp_, kd_;
   std::vector<std::string> joint_names_, body_names_;
   double base_mass_ = 0;
-  std::vector<Model> models_;
-  std::vector<Data> datas_;
+  std::vector<EnvState> states_;
+  std::vector<Model> models_;  // one per thread: the base mass is set per env before its step
+  std::vector<Data> work_;     // one per thread
   std::vector<double> friction_;
   std::vector<std::uint8_t> friction_set_;
   BoxTerrain terrain_;
@@ -219,11 +236,40 @@ class ReferenceSim : public env::SimReadback {
                    " out of range [0, ", num_envs(), ")");
   }
 
-  void step_env(Index e, const ConstVecRef<double>& targets) {
+  // env e's state into a thread's model and scratch
+  Data& load(Index e, int thread) {
+    const EnvState& st = states_[static_cast<std::size_t>(e)];
+    const auto t = static_cast<std::size_t>(thread);
+    models_[t].bodies[0].inertia.mass = st.base_mass;
+    Data& d = work_[t];
+    d.q = st.q;
+    d.v = st.v;
+    d.time = st.time;
+    d.warm_contact_count = st.warm_contact_count;
+    std::copy_n(st.warm_contacts.begin(), st.warm_contact_count, d.warm_contacts.begin());
+    d.warm_contact_lambda.head(3 * st.warm_contact_count) =
+        st.warm_contact_lambda.head(3 * st.warm_contact_count);
+    d.warm_dry_lambda = st.warm_dry_lambda;
+    return d;
+  }
+
+  void store(const Data& d, Index e) {
+    EnvState& st = states_[static_cast<std::size_t>(e)];
+    st.q = d.q;
+    st.v = d.v;
+    st.time = d.time;
+    st.warm_contact_count = d.warm_contact_count;
+    std::copy_n(d.warm_contacts.begin(), d.warm_contact_count, st.warm_contacts.begin());
+    st.warm_contact_lambda.head(3 * d.warm_contact_count) =
+        d.warm_contact_lambda.head(3 * d.warm_contact_count);
+    st.warm_dry_lambda = d.warm_dry_lambda;
+  }
+
+  void step_env(Index e, const ConstVecRef<double>& targets, int thread) {
     const auto ue = static_cast<std::size_t>(e);
     if (blown_[ue]) return;
-    const Model& m = models_[ue];
-    Data& d = datas_[ue];
+    const Model& m = models_[static_cast<std::size_t>(thread)];
+    Data& d = load(e, thread);
     const double mu = friction_set_[ue] ? friction_[ue] : terrain_.friction();
     auto contact = contact_.col(e);
     contact.setZero();
@@ -237,15 +283,17 @@ class ReferenceSim : public env::SimReadback {
         contact.segment<3>(3 * b) += d.contact_force[static_cast<std::size_t>(b)];
     }
     contact /= cfg_.decimation;
-    publish(e);
+    store(d, e);
+    publish(e, m, d);
   }
 
-  // copies one env's state into the read-back matrices
+  // copies one env's state into the read-back matrices (outside a step: through thread 0's
+  // scratch)
   void publish(Index e) {
-    const auto ue = static_cast<std::size_t>(e);
-    const Model& m = models_[ue];
-    Data& d = datas_[ue];
-    if (blown_[ue]) return;  // keep the last good read-back
+    if (!blown_[static_cast<std::size_t>(e)]) publish(e, models_[0], load(e, 0));
+  }
+  void publish(Index e, const Model& m, Data& d) {
+    if (blown_[static_cast<std::size_t>(e)]) return;  // keep the last good read-back
     body_poses(m, d, d.q);
     const Mat3d& r = d.body_rotation[0];
     base_pos_.col(e) = d.q.head<3>();
