@@ -236,34 +236,29 @@ class ReferenceSim : public env::SimReadback {
                    " out of range [0, ", num_envs(), ")");
   }
 
+  // the fields an env carries, from its EnvState into a Data or back (both name them alike)
+  template <class From, class To>
+  static void copy_carried(const From& from, To& to) {
+    const int k = from.warm_contact_count;
+    to.q = from.q;
+    to.v = from.v;
+    to.time = from.time;
+    to.warm_contact_count = k;
+    std::copy_n(from.warm_contacts.begin(), k, to.warm_contacts.begin());
+    to.warm_contact_lambda.head(3 * k) = from.warm_contact_lambda.head(3 * k);
+    to.warm_dry_lambda = from.warm_dry_lambda;
+  }
+
   // env e's state into a thread's model and scratch
   Data& load(Index e, int thread) {
     const EnvState& st = states_[static_cast<std::size_t>(e)];
     const auto t = static_cast<std::size_t>(thread);
     models_[t].bodies[0].inertia.mass = st.base_mass;
-    Data& d = work_[t];
-    d.q = st.q;
-    d.v = st.v;
-    d.time = st.time;
-    d.warm_contact_count = st.warm_contact_count;
-    std::copy_n(st.warm_contacts.begin(), st.warm_contact_count, d.warm_contacts.begin());
-    d.warm_contact_lambda.head(3 * st.warm_contact_count) =
-        st.warm_contact_lambda.head(3 * st.warm_contact_count);
-    d.warm_dry_lambda = st.warm_dry_lambda;
-    return d;
+    copy_carried(st, work_[t]);
+    return work_[t];
   }
 
-  void store(const Data& d, Index e) {
-    EnvState& st = states_[static_cast<std::size_t>(e)];
-    st.q = d.q;
-    st.v = d.v;
-    st.time = d.time;
-    st.warm_contact_count = d.warm_contact_count;
-    std::copy_n(d.warm_contacts.begin(), d.warm_contact_count, st.warm_contacts.begin());
-    st.warm_contact_lambda.head(3 * d.warm_contact_count) =
-        d.warm_contact_lambda.head(3 * d.warm_contact_count);
-    st.warm_dry_lambda = d.warm_dry_lambda;
-  }
+  void store(const Data& d, Index e) { copy_carried(d, states_[static_cast<std::size_t>(e)]); }
 
   void step_env(Index e, const ConstVecRef<double>& targets, int thread) {
     const auto ue = static_cast<std::size_t>(e);
