@@ -89,7 +89,8 @@ class MujocoSim : public env::SimReadback {
  public:
   static constexpr env::SimCapabilities capabilities{true, true, true};
 
-  explicit MujocoSim(const MujocoSimConfig& cfg) : cfg_(cfg), pool_(cfg.threads) {
+  explicit MujocoSim(const MujocoSimConfig& cfg)
+      : cfg_(cfg), pool_(core::ThreadPool::shared(cfg.threads)) {
     WMLOCO_REQUIRE(cfg.num_envs >= 1, "MujocoSimConfig.num_envs must be >= 1, got ",
                    cfg.num_envs);
     WMLOCO_REQUIRE(cfg.decimation >= 1, "MujocoSimConfig.decimation must be >= 1, got ",
@@ -169,7 +170,7 @@ class MujocoSim : public env::SimReadback {
     WMLOCO_REQUIRE(targets.rows() == num_joints() && targets.cols() == num_envs(),
                    "MujocoSim::step: targets must be ", num_joints(), " x ", num_envs());
     WMLOCO_REQUIRE(targets.allFinite(), "MujocoSim::step: non-finite joint targets");
-    pool_.parallel_for(num_envs(), [&](Index begin, Index end, int) {
+    pool_->parallel_for(num_envs(), [&](Index begin, Index end, int) {
       for (Index e = begin; e < end; ++e) step_env(e, targets.col(e));
     });
   }
@@ -196,7 +197,7 @@ class MujocoSim : public env::SimReadback {
 
  private:
   MujocoSimConfig cfg_;
-  core::ThreadPool pool_;
+  std::shared_ptr<core::ThreadPool> pool_;  // shared with the other users of this thread count
   std::string xml_;
   mjModel* base_ = nullptr;
   std::vector<mjModel*> models_;

@@ -1,8 +1,9 @@
-#include <catch2/catch.hpp>
-
 #include <atomic>
 #include <stdexcept>
+#include <thread>
 #include <vector>
+
+#include <catch2/catch.hpp>
 
 #include <wmloco/core/rng.hpp>
 #include <wmloco/core/thread_pool.hpp>
@@ -51,4 +52,47 @@ TEST_CASE("an exception in a worker reaches the caller", "[core][thread_pool]") 
   pool.parallel_for(10, [&](Index b, Index e, int) { count += static_cast<int>(e - b); });
   CHECK(count == 10);
   CHECK_THROWS_AS(core::ThreadPool(0), Error);
+}
+
+TEST_CASE("dispatches reach threads that went to sleep, and the caller sleeps until they finish",
+          "[core][thread_pool]") {
+  core::ThreadPool pool(3);
+  const auto nap = 3 * core::ThreadPool::poll_time;
+  std::vector<int> hits(30, 0);
+  for (int round = 0; round < 5; ++round) {
+    std::this_thread::sleep_for(nap);  // the workers stop polling and sleep
+    pool.parallel_for(30, [&](Index b, Index e, int thread) {
+      if (thread > 0) std::this_thread::sleep_for(nap);  // the caller, done first, sleeps
+      for (Index i = b; i < e; ++i) ++hits[static_cast<std::size_t>(i)];
+    });
+  }
+  for (int h : hits) CHECK(h == 5);
+}
+
+TEST_CASE(
+    "one shared pool per thread count; a busy pool runs another thread's call inline, a "
+    "nested call is refused",
+    "[core][thread_pool]") {
+  const auto a = core::ThreadPool::shared(2), b = core::ThreadPool::shared(2);
+  CHECK(a.get() == b.get());
+  CHECK(core::ThreadPool::shared(3).get() != a.get());
+  CHECK(core::ThreadPool::shared(3)->size() == 3);
+
+  // two threads dispatch on the same pool at once: every item of both is visited once
+  std::vector<int> first(4000, 0), second(4000, 0);
+  auto fill = [&](std::vector<int>& hits) {
+    for (int round = 0; round < 50; ++round)
+      a->parallel_for(static_cast<Index>(hits.size()), [&](Index begin, Index end, int) {
+        for (Index i = begin; i < end; ++i) ++hits[static_cast<std::size_t>(i)];
+      });
+  };
+  std::thread other([&] { fill(second); });
+  fill(first);
+  other.join();
+  for (int h : first) CHECK(h == 50);
+  for (int h : second) CHECK(h == 50);
+
+  CHECK_THROWS_AS(
+      a->parallel_for(4, [&](Index, Index, int) { a->parallel_for(2, [](Index, Index, int) {}); }),
+      Error);
 }

@@ -5,10 +5,17 @@
 /// calls `fn(begin, end, thread)`. The cut depends only on n and the thread count, and the caller
 /// runs range 0 itself, so a pool of one thread runs inline with no synchronisation. Work that
 /// draws random numbers takes them from per-item streams (`Rng::split(item)`), which makes
-/// results independent of the thread count. Dispatch allocates nothing.
+/// results independent of the thread count. Dispatch allocates nothing; idle threads poll
+/// briefly before they sleep (`poll_time`).
 
+#include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <condition_variable>
+#include <cstdint>
 #include <exception>
+#include <map>
+#include <memory>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -20,21 +27,44 @@ namespace wmloco::core {
 
 class ThreadPool {
  public:
+  /// How long an idle thread polls for the next dispatch (or the caller for the workers to
+  /// finish) before it sleeps. Waking a sleeping thread costs ~10 µs, more in a VM, and a task
+  /// step dispatches about ten short ranges back to back; the poll yields the core each time
+  /// round, so a poller gives way to any runnable thread (another pool's, say).
+  static constexpr std::chrono::microseconds poll_time{100};
+
   /// \param threads total threads including the caller (≥ 1)
   explicit ThreadPool(int threads = 1) : threads_(threads) {
     WMLOCO_REQUIRE(threads >= 1, "ThreadPool: threads must be >= 1, got ", threads);
+    errors_.resize(static_cast<std::size_t>(threads));
     workers_.reserve(static_cast<std::size_t>(threads - 1));
     for (int t = 1; t < threads; ++t) workers_.emplace_back([this, t] { work(t); });
   }
   ThreadPool(const ThreadPool&) = delete;
   ThreadPool& operator=(const ThreadPool&) = delete;
   ~ThreadPool() {
+    stop_.store(true);
     {
       std::lock_guard lock(mutex_);
-      stop_ = true;
+      wake_.notify_all();
     }
-    wake_.notify_all();
     for (auto& w : workers_) w.join();
+  }
+
+  /// The process's pool of `threads` threads, made on first request and kept while anyone
+  /// holds it. The task, the simulator and the simulator bindings take theirs from here, so
+  /// their workers never compete for the cores.
+  static std::shared_ptr<ThreadPool> shared(int threads) {
+    static std::mutex registry_mutex;
+    static std::map<int, std::weak_ptr<ThreadPool>> registry;
+    std::lock_guard lock(registry_mutex);
+    std::weak_ptr<ThreadPool>& slot = registry[threads];
+    std::shared_ptr<ThreadPool> pool = slot.lock();
+    if (!pool) {
+      pool = std::make_shared<ThreadPool>(threads);
+      slot = pool;
+    }
+    return pool;
   }
 
   int size() const { return threads_; }
@@ -47,26 +77,38 @@ class ThreadPool {
   }
 
   /// Runs fn(begin, end, thread) over a static cut of [0, n); returns when all are done. An
-  /// exception thrown by any range is rethrown here (the first one, by thread order).
+  /// exception thrown by any range is rethrown here (the first one, by thread order). While
+  /// another thread's call holds the pool, a call runs all of [0, n) inline as thread 0 (so
+  /// per-thread scratch stays the caller's own); a call from inside a range is an error.
   template <class Fn>
   void parallel_for(Index n, Fn&& fn) {
+    WMLOCO_REQUIRE(running_ != this, "ThreadPool::parallel_for: nested call from inside a range");
     if (n <= 0) return;
-    if (threads_ == 1 || n == 1) {
+    if (threads_ == 1 || n == 1 || busy_.exchange(true)) {
       fn(Index(0), n, 0);
       return;
     }
+    struct Release {
+      std::atomic<bool>& busy;
+      ~Release() { busy.store(false); }
+    } release{busy_};
     auto call = [](void* ctx, Index b, Index e, int t) { (*static_cast<Fn*>(ctx))(b, e, t); };
-    {
+    task_ = {call, static_cast<void*>(&fn), n};
+    std::fill(errors_.begin(), errors_.end(), nullptr);
+    pending_.store(threads_ - 1);
+    generation_.fetch_add(1);  // publishes the task; every worker finished the previous one
+    if (sleepers_.load() > 0) {
       std::lock_guard lock(mutex_);
-      task_ = {call, static_cast<void*>(&fn), n};
-      pending_ = threads_ - 1;
-      errors_.assign(static_cast<std::size_t>(threads_), nullptr);
-      ++generation_;
+      wake_.notify_all();
     }
-    wake_.notify_all();
     run_range(0);
-    std::unique_lock lock(mutex_);
-    done_.wait(lock, [this] { return pending_ == 0; });
+    const auto finished = [this] { return pending_.load() == 0; };
+    if (!poll(finished)) {
+      std::unique_lock lock(mutex_);
+      caller_sleeps_.store(true);
+      done_.wait(lock, finished);
+      caller_sleeps_.store(false);
+    }
     for (auto& e : errors_)
       if (e) std::rethrow_exception(e);
   }
@@ -78,29 +120,49 @@ class ThreadPool {
     Index n = 0;
   };
 
+  // polls `ready` for up to poll_time; false if it never held
+  template <class Ready>
+  static bool poll(const Ready& ready) {
+    const auto until = std::chrono::steady_clock::now() + poll_time;
+    for (int i = 1;; ++i) {
+      if (ready()) return true;
+      if (i % 16 == 0 && std::chrono::steady_clock::now() > until) return false;
+      std::this_thread::yield();
+    }
+  }
+
   void run_range(int t) {
     const auto [b, e] = range(task_.n, threads_, t);
     if (b >= e) return;
+    running_ = this;
     try {
       task_.call(task_.ctx, b, e, t);
     } catch (...) {
       errors_[static_cast<std::size_t>(t)] = std::current_exception();
     }
+    running_ = nullptr;
   }
 
+  // Sleeping and waking pair sequentially consistent atomics: a thread announces it sleeps
+  // (sleepers_, caller_sleeps_) before it rechecks its condition under the mutex, and the
+  // other side changes the condition before it reads the announcement, so one of the two
+  // always sees the other and no wake-up is lost.
   void work(int t) {
-    std::size_t seen = 0;
+    std::uint64_t seen = 0;
+    const auto ready = [&] { return stop_.load() || generation_.load() != seen; };
     while (true) {
-      {
+      if (!poll(ready)) {
         std::unique_lock lock(mutex_);
-        wake_.wait(lock, [&] { return stop_ || generation_ != seen; });
-        if (stop_) return;
-        seen = generation_;
+        sleepers_.fetch_add(1);
+        wake_.wait(lock, ready);
+        sleepers_.fetch_sub(1);
       }
+      if (stop_.load()) return;
+      seen = generation_.load();
       run_range(t);
-      {
+      if (pending_.fetch_sub(1) == 1 && caller_sleeps_.load()) {
         std::lock_guard lock(mutex_);
-        if (--pending_ == 0) done_.notify_one();
+        done_.notify_one();
       }
     }
   }
@@ -111,9 +173,14 @@ class ThreadPool {
   std::condition_variable wake_, done_;
   Task task_;
   std::vector<std::exception_ptr> errors_;
-  std::size_t generation_ = 0;
-  int pending_ = 0;
-  bool stop_ = false;
+  std::atomic<std::uint64_t> generation_{0};
+  std::atomic<int> pending_{0};
+  std::atomic<int> sleepers_{0};
+  std::atomic<bool> caller_sleeps_{false};
+  std::atomic<bool> stop_{false};
+  std::atomic<bool> busy_{false};
+  // the pool whose range runs on this thread, to refuse nested calls
+  static inline thread_local const ThreadPool* running_ = nullptr;
 };
 
 }  // namespace wmloco::core

@@ -94,8 +94,8 @@ class LocomotionTask {
   using World = terrain::World<double>;
 
   LocomotionTask(const Config& config, Sim& sim)
-      : cfg_(config), sim_(sim), pool_(config.threads), camera_(config.camera),
-        foot_grid_(config.foot_points) {
+      : cfg_(config), sim_(sim), pool_(core::ThreadPool::shared(config.threads)),
+        camera_(config.camera), foot_grid_(config.foot_points) {
     validate(cfg_);
     if (cfg_.evaluation) {
       cfg_.randomization.friction = cfg_.randomization.added_mass = false;
@@ -234,7 +234,7 @@ class LocomotionTask {
 
   Config cfg_;
   Sim& sim_;
-  core::ThreadPool pool_;
+  std::shared_ptr<core::ThreadPool> pool_;  // shared with the other users of this thread count
   sensors::DepthCamera<double> camera_;
   sensors::FootPoints<double> foot_grid_;
   World world_;
@@ -422,7 +422,7 @@ class LocomotionTask {
     const Index p = foot_grid_.points_per_foot();
     points_ = MatX<double>::Zero(3, 2 * n_ * p);
     counts_.resize(2 * un);
-    zone_ws_.emplace_back(p, pool_.size());
+    zone_ws_.emplace_back(p, pool_->size());
     support_ = MatX<double>::Zero(2, n_);
     pit_points_ = MatX<double>::Zero(2, n_);
     history_.emplace_back(frame_size(), cfg_.obs.history, n_);
@@ -557,15 +557,15 @@ class LocomotionTask {
   }
 
   void sense() {
-    pool_.parallel_for(n_, [&](Index b, Index e, int) { read_state(b, e); });
+    pool_->parallel_for(n_, [&](Index b, Index e, int) { read_state(b, e); });
     const Index p = foot_grid_.points_per_foot();
-    sensors::foot_points_world(foot_grid_, std::span<const core::Pose<double>>(foot_pose_),
-                               points_, pool_);
+    sensors::foot_points_world(foot_grid_, std::span<const core::Pose<double>>(foot_pose_), points_,
+                               *pool_);
     sensors::count_zones(zone_index_[0], points_, p, std::span<sensors::FootZoneCounts>(counts_),
-                         zone_ws_[0], pool_);
+                         zone_ws_[0], *pool_);
     // support ratio: sole points within the contact band of the surface under them
     const double lo = cfg_.zones.contact_lo, hi = cfg_.zones.contact_hi;
-    pool_.parallel_for(n_, [&](Index begin, Index end, int) {
+    pool_->parallel_for(n_, [&](Index begin, Index end, int) {
       VecX<double> ground(p);
       for (Index e = begin; e < end; ++e)
         for (int f = 0; f < 2; ++f) {
@@ -638,7 +638,7 @@ class LocomotionTask {
   }
 
   void compute_rewards(StepInfo<S>& info) {
-    pool_.parallel_for(n_, [&](Index b, Index e, int) { fill_inputs(b, e); });
+    pool_->parallel_for(n_, [&](Index b, Index e, int) { fill_inputs(b, e); });
     in_.joint_pos = sim_.joint_pos();
     in_.joint_vel = sim_.joint_vel();
     in_.joint_vel_prev = joint_vel_prev_;
@@ -885,7 +885,7 @@ class LocomotionTask {
     fit(obs.amp_state, s.amp_state);
     auto t0 = now();
     sensors::render(camera_, world_, std::span<const core::Pose<double>>(torso_pose_), depth_,
-                    pool_);
+                    *pool_);
     obs.depth = depth_.template cast<S>();
     t0 = lap(t0, stats_.depth);
     const ObservationConfig& o = cfg_.obs;
@@ -896,7 +896,7 @@ class LocomotionTask {
     const ConstMatRef<double> pos = sim_.base_position();
     const ConstMatRef<double> force = sim_.contact_forces();
     const bool noisy = o.noise_level > 0;
-    pool_.parallel_for(n_, [&](Index begin, Index end, int) {
+    pool_->parallel_for(n_, [&](Index begin, Index end, int) {
       MatX<double> scan(2, Index(o.height_nx) * o.height_ny);
       VecX<double> ground(scan.cols());
       for (Index e = begin; e < end; ++e) {

@@ -54,7 +54,7 @@ class ReferenceSim : public env::SimReadback {
   /// \param kp, kd PD gains per actuator
   ReferenceSim(const Model& model, const VecX<double>& kp, const VecX<double>& kd,
                const ReferenceSimConfig& cfg = {})
-      : cfg_(cfg), pool_(cfg.threads), kp_(kp), kd_(kd) {
+      : cfg_(cfg), pool_(core::ThreadPool::shared(cfg.threads)), kp_(kp), kd_(kd) {
     WMLOCO_REQUIRE(cfg.num_envs >= 1, "ReferenceSimConfig.num_envs must be >= 1, got ",
                    cfg.num_envs);
     WMLOCO_REQUIRE(cfg.decimation >= 1, "ReferenceSimConfig.decimation must be >= 1, got ",
@@ -69,8 +69,8 @@ class ReferenceSim : public env::SimReadback {
     for (const auto& b : model.bodies) body_names_.push_back(b.name);
     base_mass_ = model.bodies[0].inertia.mass;
     const auto n = static_cast<std::size_t>(cfg.num_envs);
-    models_.assign(static_cast<std::size_t>(pool_.size()), model);
-    for (int t = 0; t < pool_.size(); ++t) work_.emplace_back(model);
+    models_.assign(static_cast<std::size_t>(pool_->size()), model);
+    for (int t = 0; t < pool_->size(); ++t) work_.emplace_back(model);
     const Data& fresh = work_[0];
     EnvState s{fresh.q, fresh.v, fresh.time, base_mass_, 0, fresh.warm_contacts,
                fresh.warm_contact_lambda, fresh.warm_dry_lambda};
@@ -152,7 +152,7 @@ class ReferenceSim : public env::SimReadback {
                          joint_names_[static_cast<std::size_t>(j)], "' in env ", e, " is ",
                          targets(j, e));
     }
-    pool_.parallel_for(num_envs(), [&](Index begin, Index end, int thread) {
+    pool_->parallel_for(num_envs(), [&](Index begin, Index end, int thread) {
       for (Index e = begin; e < end; ++e) step_env(e, targets.col(e), thread);
     });
   }
@@ -219,7 +219,7 @@ class ReferenceSim : public env::SimReadback {
 
  private:
   ReferenceSimConfig cfg_;
-  core::ThreadPool pool_;
+  std::shared_ptr<core::ThreadPool> pool_;  // shared with the other users of this thread count
   VecX<double> kp_, kd_;
   std::vector<std::string> joint_names_, body_names_;
   double base_mass_ = 0;
