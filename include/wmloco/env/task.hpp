@@ -270,6 +270,14 @@ class LocomotionTask {
   MatX<double> points_;
   std::vector<sensors::FootZoneCounts> counts_;
   std::vector<sensors::ZoneWorkspace> zone_ws_;
+  // per pool thread: terrain heights under one foot's sole points, and the privileged height
+  // scan's points and heights
+  struct HeightScratch {
+    VecX<double> sole;
+    MatX<double> scan_points;
+    VecX<double> scan;
+  };
+  std::vector<HeightScratch> heights_ws_;
   MatX<double> support_, pit_points_;
   std::vector<sensors::FrameHistory<double>> history_;
   rewards::StepInputs<double> in_;
@@ -423,6 +431,9 @@ class LocomotionTask {
     points_ = MatX<double>::Zero(3, 2 * n_ * p);
     counts_.resize(2 * un);
     zone_ws_.emplace_back(p, pool_->size());
+    const Index scan = Index(cfg_.obs.height_nx) * cfg_.obs.height_ny;
+    heights_ws_.assign(static_cast<std::size_t>(pool_->size()),
+                       {VecX<double>(p), MatX<double>(2, scan), VecX<double>(scan)});
     support_ = MatX<double>::Zero(2, n_);
     pit_points_ = MatX<double>::Zero(2, n_);
     history_.emplace_back(frame_size(), cfg_.obs.history, n_);
@@ -565,8 +576,8 @@ class LocomotionTask {
                          zone_ws_[0], *pool_);
     // support ratio: sole points within the contact band of the surface under them
     const double lo = cfg_.zones.contact_lo, hi = cfg_.zones.contact_hi;
-    pool_->parallel_for(n_, [&](Index begin, Index end, int) {
-      VecX<double> ground(p);
+    pool_->parallel_for(n_, [&](Index begin, Index end, int thread) {
+      VecX<double>& ground = heights_ws_[static_cast<std::size_t>(thread)].sole;
       for (Index e = begin; e < end; ++e)
         for (int f = 0; f < 2; ++f) {
           int supported = 0, pit = 0;
@@ -896,9 +907,10 @@ class LocomotionTask {
     const ConstMatRef<double> pos = sim_.base_position();
     const ConstMatRef<double> force = sim_.contact_forces();
     const bool noisy = o.noise_level > 0;
-    pool_->parallel_for(n_, [&](Index begin, Index end, int) {
-      MatX<double> scan(2, Index(o.height_nx) * o.height_ny);
-      VecX<double> ground(scan.cols());
+    pool_->parallel_for(n_, [&](Index begin, Index end, int thread) {
+      HeightScratch& ws = heights_ws_[static_cast<std::size_t>(thread)];
+      MatX<double>& scan = ws.scan_points;
+      VecX<double>& ground = ws.scan;
       for (Index e = begin; e < end; ++e) {
         auto f = frame_.col(e);
         f.head(j_) = (q.col(e) - q0_.col(0)) * o.dof_pos;
