@@ -170,7 +170,7 @@ class MujocoSim : public env::SimReadback {
     WMLOCO_REQUIRE(targets.rows() == num_joints() && targets.cols() == num_envs(),
                    "MujocoSim::step: targets must be ", num_joints(), " x ", num_envs());
     WMLOCO_REQUIRE(targets.allFinite(), "MujocoSim::step: non-finite joint targets");
-    pool_->parallel_for(num_envs(), [&](Index begin, Index end, int) {
+    pool_->parallel_for_balanced(num_envs(), [&](Index begin, Index end, int) {
       for (Index e = begin; e < end; ++e) step_env(e, targets.col(e));
     });
   }

@@ -10,15 +10,27 @@
 
 using namespace wmloco;
 
-TEST_CASE("parallel_for visits every item exactly once", "[core][thread_pool]") {
+TEST_CASE("parallel_for and parallel_for_balanced visit every item exactly once",
+          "[core][thread_pool]") {
   for (int threads : {1, 2, 3}) {
     core::ThreadPool pool(threads);
     for (Index n : {0, 1, 5, 1000}) {
-      std::vector<int> hits(static_cast<std::size_t>(n), 0);
-      pool.parallel_for(n, [&](Index b, Index e, int) {
-        for (Index i = b; i < e; ++i) ++hits[static_cast<std::size_t>(i)];
-      });
+      std::vector<int> hits(static_cast<std::size_t>(n), 0), thread_of(hits.size(), -1);
+      auto visit = [&](Index b, Index e, int t) {
+        for (Index i = b; i < e; ++i) {
+          ++hits[static_cast<std::size_t>(i)];
+          thread_of[static_cast<std::size_t>(i)] = t;
+        }
+      };
+      pool.parallel_for(n, visit);
       for (int h : hits) CHECK(h == 1);
+      // the static cut: thread t has exactly range(n, threads, t)
+      for (int t = 0; t < threads; ++t) {
+        const auto [b, e] = core::ThreadPool::range(n, threads, t);
+        for (Index i = b; i < e; ++i) CHECK(thread_of[static_cast<std::size_t>(i)] == t);
+      }
+      pool.parallel_for_balanced(n, visit);
+      for (int h : hits) CHECK(h == 2);
     }
   }
 }

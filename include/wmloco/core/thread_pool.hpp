@@ -1,14 +1,16 @@
 #pragma once
 /// \file A fixed pool of worker threads for batched work over envs or samples.
 ///
-/// `parallel_for(n, fn)` hands [0, n) out in contiguous chunks, in order, to whichever thread
-/// is free and calls `fn(begin, end, thread)` once per chunk, so an item that costs more (an env
-/// with more contacts, on harder terrain) does not hold the other threads up; the caller takes
-/// chunks too, and a pool of one thread runs inline with no synchronisation. Which thread runs an
-/// item changes from call to call: `fn` must make each item's result depend on the item alone
-/// (scratch indexed by `thread` is fine), and work that draws random numbers takes them from
-/// per-item streams (`Rng::split(item)`), which makes results independent of the thread count.
-/// Dispatch allocates nothing; idle threads poll briefly before they sleep (`poll_time`).
+/// `parallel_for(n, fn)` cuts [0, n) into one contiguous range per thread, in thread order, and
+/// calls `fn(begin, end, thread)`; the cut depends only on n and the thread count, so the stages
+/// of a step that pass an env's data along find it in the cache of the thread that wrote it.
+/// `parallel_for_balanced(n, fn)` hands [0, n) out in smaller chunks to whichever thread is free,
+/// for items of unequal cost (an env with more contacts, on harder terrain). The caller takes its
+/// share itself, and a pool of one thread runs inline with no synchronisation. `fn` must make each
+/// item's result depend on the item alone (scratch indexed by `thread` is fine), and work that
+/// draws random numbers takes them from per-item streams (`Rng::split(item)`), which makes results
+/// independent of the thread count. Dispatch allocates nothing; idle threads poll briefly before
+/// they sleep (`poll_time`).
 
 #include <algorithm>
 #include <atomic>
@@ -20,6 +22,8 @@
 #include <memory>
 #include <mutex>
 #include <thread>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include <wmloco/core/check.hpp>
@@ -71,18 +75,38 @@ class ThreadPool {
 
   int size() const { return threads_; }
 
-  /// Chunks per thread a dispatch is cut into: enough to even out items of unequal cost, few
-  /// enough that taking one (an atomic increment) costs nothing measurable.
+  /// The range of items of thread t when n items are cut over `threads` threads.
+  static std::pair<Index, Index> range(Index n, int threads, int t) {
+    const Index base = n / threads, extra = n % threads;
+    const Index begin = t * base + std::min<Index>(t, extra);
+    return {begin, begin + base + (t < extra ? 1 : 0)};
+  }
+
+  /// Chunks per thread `parallel_for_balanced` cuts a dispatch into: enough to even out items of
+  /// unequal cost, few enough that taking one (an atomic increment) costs nothing measurable.
   static constexpr Index chunks_per_thread = 16;
 
-  /// Runs fn(begin, end, thread) over chunks covering [0, n); returns when all are done. An
-  /// exception thrown by any chunk is rethrown here (the first one, by thread order; a thread
-  /// that threw takes no more chunks). While another thread's call holds the pool, a call runs
-  /// all of [0, n) inline as thread 0 (so scratch indexed by thread stays the caller's own); a
-  /// call from inside a chunk is an error.
+  /// Runs fn(begin, end, thread) over the static cut of [0, n) (`range`); returns when all are
+  /// done. An exception thrown by any range is rethrown here (the first one, by thread order).
+  /// While another thread's call holds the pool, a call runs all of [0, n) inline as thread 0 (so
+  /// scratch indexed by thread stays the caller's own); a call from inside a range is an error.
   template <class Fn>
   void parallel_for(Index n, Fn&& fn) {
-    WMLOCO_REQUIRE(running_ != this, "ThreadPool::parallel_for: nested call from inside a chunk");
+    dispatch(n, 0, std::forward<Fn>(fn));
+  }
+
+  /// As `parallel_for`, but each thread takes chunks of about n / (chunks_per_thread · threads)
+  /// items, in order, until none is left.
+  template <class Fn>
+  void parallel_for_balanced(Index n, Fn&& fn) {
+    dispatch(n, std::max<Index>(1, n / (chunks_per_thread * threads_)), std::forward<Fn>(fn));
+  }
+
+ private:
+  // grain 0: the static cut; otherwise chunks of `grain` items
+  template <class Fn>
+  void dispatch(Index n, Index grain, Fn&& fn) {
+    WMLOCO_REQUIRE(running_ != this, "ThreadPool::parallel_for: nested call from inside a range");
     if (n <= 0) return;
     if (threads_ == 1 || n == 1 || busy_.exchange(true)) {
       fn(Index(0), n, 0);
@@ -92,9 +116,9 @@ class ThreadPool {
       std::atomic<bool>& busy;
       ~Release() { busy.store(false); }
     } release{busy_};
-    auto call = [](void* ctx, Index b, Index e, int t) { (*static_cast<Fn*>(ctx))(b, e, t); };
-    task_ = {call, static_cast<void*>(&fn), n,
-             std::max<Index>(1, n / (chunks_per_thread * threads_))};
+    using F = std::remove_reference_t<Fn>;
+    auto call = [](void* ctx, Index b, Index e, int t) { (*static_cast<F*>(ctx))(b, e, t); };
+    task_ = {call, const_cast<void*>(static_cast<const void*>(&fn)), n, grain};
     next_.store(0);
     std::fill(errors_.begin(), errors_.end(), nullptr);
     pending_.store(threads_ - 1);
@@ -103,7 +127,7 @@ class ThreadPool {
       std::lock_guard lock(mutex_);
       wake_.notify_all();
     }
-    run_chunks(0);
+    run(0);
     const auto finished = [this] { return pending_.load() == 0; };
     if (!poll(finished)) {
       std::unique_lock lock(mutex_);
@@ -115,12 +139,11 @@ class ThreadPool {
       if (e) std::rethrow_exception(e);
   }
 
- private:
   struct Task {
     void (*call)(void*, Index, Index, int) = nullptr;
     void* ctx = nullptr;
     Index n = 0;
-    Index grain = 1;  // items per chunk
+    Index grain = 0;
   };
 
   // polls `ready` for up to poll_time; false if it never held
@@ -134,11 +157,17 @@ class ThreadPool {
     }
   }
 
-  void run_chunks(int t) {
+  // thread t's share of the task
+  void run(int t) {
     running_ = this;
     try {
-      for (Index b; (b = next_.fetch_add(task_.grain)) < task_.n;)
-        task_.call(task_.ctx, b, std::min(b + task_.grain, task_.n), t);
+      if (task_.grain == 0) {
+        const auto [b, e] = range(task_.n, threads_, t);
+        if (b < e) task_.call(task_.ctx, b, e, t);
+      } else {
+        for (Index b; (b = next_.fetch_add(task_.grain)) < task_.n;)
+          task_.call(task_.ctx, b, std::min(b + task_.grain, task_.n), t);
+      }
     } catch (...) {
       errors_[static_cast<std::size_t>(t)] = std::current_exception();
     }
@@ -161,7 +190,7 @@ class ThreadPool {
       }
       if (stop_.load()) return;
       seen = generation_.load();
-      run_chunks(t);
+      run(t);
       if (pending_.fetch_sub(1) == 1 && caller_sleeps_.load()) {
         std::lock_guard lock(mutex_);
         done_.notify_one();
@@ -176,13 +205,13 @@ class ThreadPool {
   Task task_;
   std::vector<std::exception_ptr> errors_;
   std::atomic<std::uint64_t> generation_{0};
-  std::atomic<Index> next_{0};  // first item of the next chunk
+  std::atomic<Index> next_{0};  // first item of the next chunk (balanced)
   std::atomic<int> pending_{0};
   std::atomic<int> sleepers_{0};
   std::atomic<bool> caller_sleeps_{false};
   std::atomic<bool> stop_{false};
   std::atomic<bool> busy_{false};
-  // the pool whose chunk runs on this thread, to refuse nested calls
+  // the pool whose range runs on this thread, to refuse nested calls
   static inline thread_local const ThreadPool* running_ = nullptr;
 };
 

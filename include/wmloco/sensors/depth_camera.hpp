@@ -294,7 +294,7 @@ void render_batch(const DepthCamera<S>& camera, const World& world,
   const std::uint64_t key = rng != nullptr ? rng->next_u64() : 0;
   const int u0 = full ? 0 : c.crop_u0, v0 = full ? 0 : c.crop_v0;
   const int w = full ? c.width : c.crop_width, h = full ? c.height : c.crop_height;
-  pool.parallel_for(n, [&](Index begin, Index end, int) {
+  pool.parallel_for_balanced(n, [&](Index begin, Index end, int) {
     for (Index e = begin; e < end; ++e) {
       core::Rng env_rng = core::Rng(key).split(static_cast<std::uint64_t>(e));
       const core::Pose<S> cam = torso[static_cast<std::size_t>(e)] * camera.mount();

@@ -152,7 +152,7 @@ class ReferenceSim : public env::SimReadback {
                          joint_names_[static_cast<std::size_t>(j)], "' in env ", e, " is ",
                          targets(j, e));
     }
-    pool_->parallel_for(num_envs(), [&](Index begin, Index end, int thread) {
+    pool_->parallel_for_balanced(num_envs(), [&](Index begin, Index end, int thread) {
       for (Index e = begin; e < end; ++e) step_env(e, targets.col(e), thread);
     });
   }
