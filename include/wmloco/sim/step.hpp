@@ -124,13 +124,19 @@ inline void build_rows(const Model& model, Data& data, double friction) {
   }
 }
 
-// Rows of the constraint matrices four at a time: fixed-size chunks vectorise on any SIMD
-// width Eigen targets. The kernels below work on column-major m × nv matrices whose buffers
-// hold whole 16-row blocks (`Data`), so chunks past the live rows stay inside them; what the
-// kernels compute there is never read.
+// Rows of the constraint matrices four (`Chunk`) or eight (`Wide`) at a time: fixed-size
+// chunks vectorise on any SIMD width Eigen targets. The kernels that stream whole columns use
+// eight, one AVX-512 register: when two threads share a core, the same products in half the
+// instructions is what keeps them from slowing each other down (2-thread env step −3 % against
+// four). The kernels below work on column-major m × nv matrices whose buffers hold whole 16-row
+// blocks (`Data`), so chunks past the live rows stay inside them; what the kernels compute
+// there is never read.
 using Chunk = Eigen::Array<double, 4, 1>;
 inline Chunk load_chunk(const double* p) { return Eigen::Map<const Chunk>(p); }
 inline void store_chunk(double* p, const Chunk& c) { Eigen::Map<Chunk>{p} = c; }
+using Wide = Eigen::Array<double, 8, 1>;
+inline Wide load_wide(const double* p) { return Eigen::Map<const Wide>(p); }
+inline void store_wide(double* p, const Wide& c) { Eigen::Map<Wide>{p} = c; }
 
 // y += M x for a column-major m × n matrix M (leading dimension ld), four rows at a time
 // (rows past m up to the next multiple of 4 too: the buffers are padded): at a few dozen rows
@@ -149,30 +155,30 @@ inline void add_product(const double* mat, Index ld, int m, Index n, const doubl
 }
 
 // X = J L⁻ᵀ for the lower factor L (J, X: leading dimension ld). Rows are independent,
-// x_k = (j_k − Σ_{i<k} L_ki x_i) / L_kk, so sixteen rows at a time run as eight independent
-// chains (four chunks, two partial sums each). At these sizes (nv 18, a few dozen rows) the
+// x_k = (j_k − Σ_{i<k} L_ki x_i) / L_kk, so sixteen rows at a time run as four independent
+// chains (two 8-row chunks, two partial sums each). At these sizes (nv 18, a few dozen rows) the
 // column-by-column GEMVs this replaces spent more on their calls than on arithmetic.
 template <class Factor>
 void solve_lower_transpose_right(const Factor& l, const double* j, double* x, Index ld, int m) {
   const Index nv = l.rows();
   for (int r = 0; r < m; r += 16) {
     for (Index k = 0; k < nv; ++k) {
-      Chunk even[4], odd[4];
-      for (int c = 0; c < 4; ++c) {
-        even[c] = load_chunk(j + k * ld + r + 4 * c);
+      Wide even[2], odd[2];
+      for (int c = 0; c < 2; ++c) {
+        even[c] = load_wide(j + k * ld + r + 8 * c);
         odd[c].setZero();
       }
       Index i = 0;
       for (; i + 1 < k; i += 2) {
         const double a = l(k, i), b = l(k, i + 1);
-        for (int c = 0; c < 4; ++c) {
-          even[c] -= a * load_chunk(x + i * ld + r + 4 * c);
-          odd[c] -= b * load_chunk(x + (i + 1) * ld + r + 4 * c);
+        for (int c = 0; c < 2; ++c) {
+          even[c] -= a * load_wide(x + i * ld + r + 8 * c);
+          odd[c] -= b * load_wide(x + (i + 1) * ld + r + 8 * c);
         }
       }
       if (i < k)
-        for (int c = 0; c < 4; ++c) even[c] -= l(k, i) * load_chunk(x + i * ld + r + 4 * c);
-      for (int c = 0; c < 4; ++c) store_chunk(x + k * ld + r + 4 * c, (even[c] + odd[c]) / l(k, k));
+        for (int c = 0; c < 2; ++c) even[c] -= l(k, i) * load_wide(x + i * ld + r + 8 * c);
+      for (int c = 0; c < 2; ++c) store_wide(x + k * ld + r + 8 * c, (even[c] + odd[c]) / l(k, k));
     }
   }
 }
@@ -190,27 +196,17 @@ inline void delassus_from_scaled_jacobian(const double* x, Index ld, Index nv, i
   const Index lda = delassus_stride(m);
   for (int j0 = 0; j0 < m; j0 += 4) {
     for (int i0 = j0 / 8 * 8; i0 < m; i0 += 8) {
-      Chunk acc[2][4];
-      for (auto& half : acc)
-        for (Chunk& c : half) c.setZero();
+      Wide acc[4];
+      for (Wide& c : acc) c.setZero();
       for (Index k = 0; k < nv; ++k) {
         const double* col = x + k * ld;
-        const Chunk lo = load_chunk(col + i0), hi = load_chunk(col + i0 + 4);
-        for (int jj = 0; jj < 4; ++jj) {
-          acc[0][jj] += lo * col[j0 + jj];
-          acc[1][jj] += hi * col[j0 + jj];
-        }
+        const Wide rows = load_wide(col + i0);
+        for (int jj = 0; jj < 4; ++jj) acc[jj] += rows * col[j0 + jj];
       }
-      for (int jj = 0; jj < 4; ++jj) {
-        store_chunk(a + i0 + (j0 + jj) * lda, acc[0][jj]);
-        store_chunk(a + i0 + 4 + (j0 + jj) * lda, acc[1][jj]);
-      }
+      for (int jj = 0; jj < 4; ++jj) store_wide(a + i0 + (j0 + jj) * lda, acc[jj]);
       if (i0 == j0 / 8 * 8) continue;  // a diagonal block: its columns hold its upper part
       Eigen::Matrix<double, 8, 4> tile;  // tile(ii, jj) = A(i0 + ii, j0 + jj)
-      for (int jj = 0; jj < 4; ++jj) {
-        tile.col(jj).head<4>() = acc[0][jj].matrix();
-        tile.col(jj).tail<4>() = acc[1][jj].matrix();
-      }
+      for (int jj = 0; jj < 4; ++jj) tile.col(jj) = acc[jj].matrix();
       const Eigen::Matrix<double, 4, 8> mirrored = tile.transpose();
       for (int ii = 0; ii < 8; ++ii)
         Eigen::Map<Eigen::Matrix<double, 4, 1>>{a + j0 + (i0 + ii) * lda} = mirrored.col(ii);
@@ -258,13 +254,13 @@ inline void solve_rows(const Model& model, Data& data) {
     double* wp = w.data();
     const double* col = a.data() + r * lda;
     if (n == 3) {
-      for (int i = 0; i < m; i += 4)
-        store_chunk(wp + i, load_chunk(wp + i) + load_chunk(col + i) * d[0] +
-                                load_chunk(col + lda + i) * d[1] +
-                                load_chunk(col + 2 * lda + i) * d[2]);
+      for (int i = 0; i < m; i += 8)
+        store_wide(wp + i, load_wide(wp + i) + load_wide(col + i) * d[0] +
+                                load_wide(col + lda + i) * d[1] +
+                                load_wide(col + 2 * lda + i) * d[2]);
     } else {
-      for (int i = 0; i < m; i += 4)
-        store_chunk(wp + i, load_chunk(wp + i) + load_chunk(col + i) * d[0]);
+      for (int i = 0; i < m; i += 8)
+        store_wide(wp + i, load_wide(wp + i) + load_wide(col + i) * d[0]);
     }
     for (int j = 0; j < n; ++j) lambda[r + j] += d[j];
   };
@@ -437,7 +433,7 @@ inline StepStatus step(const Model& model, Data& data, const BoxTerrain& terrain
     // at the front of the buffer: one env's solve stays in cache
     detail::delassus_from_scaled_jacobian(data.scaled_jac.data(), ld, model.nv, m,
                                           data.delassus.data());
-    data.row_velocity.head((m + 3) / 4 * 4).setZero();
+    data.row_velocity.head((m + 7) / 8 * 8).setZero();  // the sweeps update w 8 rows at a time
     detail::add_product(data.jac.data(), ld, m, model.nv, data.v_free.data(),
                         data.row_velocity.data());
     detail::solve_rows(model, data);
