@@ -77,8 +77,9 @@ inline Command sample_command(const CommandConfig& c, core::Rng& rng) {
 /// Wall time per stage, summed over steps (filled when `Config::profile`).
 struct Stats {
   double physics = 0;       ///< actions, pushes and `Sim::step` [s]
-  double sensing = 0;       ///< read-backs, foot points, zones, support [s]
-  double rewards = 0;       ///< commands, terminations, reward inputs and manager [s]
+  double sensing = 0;       ///< read-backs, foot points, zones, support, commands,
+                            ///< terminations, reward inputs and gait metrics (one pass) [s]
+  double rewards = 0;       ///< reward manager [s]
   double resets = 0;        ///< episode logs, curriculum, resets [s]
   double depth = 0;         ///< depth rendering [s]
   double observations = 0;  ///< proprio, privileged, AMP assembly [s]
@@ -216,12 +217,12 @@ class LocomotionTask {
     auto t0 = now();
     apply_actions(actions);
     t0 = lap(t0, stats_.physics);
-    sense();
+    pool_->parallel_for(n_, [&](Index b, Index e, int thread) {
+      sense(b, e, thread);
+      measure(info, b, e);
+    });
     t0 = lap(t0, stats_.sensing);
-    update_commands();
-    terminate();
     compute_rewards(info);
-    measure(info);
     t0 = lap(t0, stats_.rewards);
     finish_episodes(info);
     lap(t0, stats_.resets);
@@ -567,36 +568,41 @@ class LocomotionTask {
     }
   }
 
-  void sense() {
-    pool_->parallel_for(n_, [&](Index b, Index e, int) { read_state(b, e); });
+  // Everything of envs [begin, end) that needs only their own state, in one pass, so that it
+  // finds their read-backs in this thread's cache and the step makes one dispatch, not six:
+  // derived state, foot points, zone counts, support ratios, commands, terminations and reward
+  // inputs.
+  void sense(Index begin, Index end, int thread) {
+    read_state(begin, end);
     const Index p = foot_grid_.points_per_foot();
-    sensors::foot_points_world(foot_grid_, std::span<const core::Pose<double>>(foot_pose_), points_,
-                               *pool_);
-    sensors::count_zones(zone_index_[0], points_, p, std::span<sensors::FootZoneCounts>(counts_),
-                         zone_ws_[0], *pool_);
+    const auto mask = zone_ws_[0].mask(thread);
+    VecX<double>& ground = heights_ws_[static_cast<std::size_t>(thread)].sole;
     // support ratio: sole points within the contact band of the surface under them
     const double lo = cfg_.zones.contact_lo, hi = cfg_.zones.contact_hi;
-    pool_->parallel_for(n_, [&](Index begin, Index end, int thread) {
-      VecX<double>& ground = heights_ws_[static_cast<std::size_t>(thread)].sole;
-      for (Index e = begin; e < end; ++e)
-        for (int f = 0; f < 2; ++f) {
-          int supported = 0, pit = 0;
-          const Index base = (2 * e + f) * p;
-          world_.heights_at(points_.middleCols(base, p), ground.data());
-          for (Index i = 0; i < p; ++i) {
-            const double h = ground[i];
-            const double dz = points_(2, base + i) - h;
-            supported += dz >= lo && dz <= hi;
-            pit += h < -cfg_.pit_depth;
-          }
-          support_(f, e) = double(supported) / double(p);
-          pit_points_(f, e) = pit;
+    for (Index e = begin; e < end; ++e)
+      for (int f = 0; f < 2; ++f) {
+        const Index foot = 2 * e + f;
+        auto points = points_.middleCols(foot * p, p);
+        foot_grid_.to_world(foot_pose_[static_cast<std::size_t>(foot)], points);
+        zone_index_[0].count_foot(points, counts_[static_cast<std::size_t>(foot)], mask);
+        world_.heights_at(points, ground.data());
+        int supported = 0, pit = 0;
+        for (Index i = 0; i < p; ++i) {
+          const double h = ground[i];
+          const double dz = points(2, i) - h;
+          supported += dz >= lo && dz <= hi;
+          pit += h < -cfg_.pit_depth;
         }
-    });
+        support_(f, e) = double(supported) / double(p);
+        pit_points_(f, e) = pit;
+      }
+    update_commands(begin, end);
+    terminate(begin, end);
+    fill_inputs(begin, end);
   }
 
-  void update_commands() {
-    for (Index e = 0; e < n_; ++e) {
+  void update_commands(Index begin, Index end) {
+    for (Index e = begin; e < end; ++e) {
       const auto ue = static_cast<std::size_t>(e);
       if (steps_[ue] % resample_steps_ == 0) draw_command(e);
       if (cfg_.command.heading_command && !standing_[ue]) {
@@ -620,12 +626,12 @@ class LocomotionTask {
     return world_.tiles()[static_cast<std::size_t>(tile_[static_cast<std::size_t>(e)])];
   }
 
-  void terminate() {
+  void terminate(Index begin, Index end) {
     const ConstMatRef<double> pos = sim_.base_position();
     const ConstMatRef<double> force = sim_.contact_forces();
     const auto blown = sim_.blown_up();
     const TerminationConfig& t = cfg_.termination;
-    for (Index e = 0; e < n_; ++e) {
+    for (Index e = begin; e < end; ++e) {
       const auto ue = static_cast<std::size_t>(e);
       Termination r = Termination::none;
       const double tilt = std::acos(std::clamp(-gravity_(2, e), -1.0, 1.0));
@@ -649,7 +655,6 @@ class LocomotionTask {
   }
 
   void compute_rewards(StepInfo<S>& info) {
-    pool_->parallel_for(n_, [&](Index b, Index e, int) { fill_inputs(b, e); });
     in_.joint_pos = sim_.joint_pos();
     in_.joint_vel = sim_.joint_vel();
     in_.joint_vel_prev = joint_vel_prev_;
@@ -741,12 +746,15 @@ class LocomotionTask {
     }
   }
 
-  void measure(StepInfo<S>& info) {
+  // gait metrics, curriculum scores and AMP transitions of envs [begin, end)
+  void measure(StepInfo<S>& info, Index begin, Index end) {
     const ConstMatRef<double> pos = sim_.base_position();
     const ConstMatRef<double> tau = sim_.joint_torque();
     const ConstMatRef<double> qd = sim_.joint_vel();
     const ConstMatRef<double> vel = sim_.base_lin_vel_world();
-    for (Index e = 0; e < n_; ++e) {
+    const ConstMatRef<double> lin = sim_.base_lin_vel_base();
+    const ConstMatRef<double> ang = sim_.base_ang_vel_base();
+    for (Index e = begin; e < end; ++e) {
       const auto ue = static_cast<std::size_t>(e);
       info.base_position.col(e) = pos.col(e).template cast<S>();
       info.goal_distance(e) = S(pos(0, e) - tile(e).goal.x);
@@ -762,15 +770,15 @@ class LocomotionTask {
         info.illegal_foot_points(f, e) =
             S(counts_[2 * ue + std::size_t(f)].riser + in_.foot_contact(f, e) * pit_points_(f, e));
       // scores of the curriculum (see the file comment)
-      const double ex = command_(0, e) - in_.base_lin_vel(0, e);
-      const double ey = command_(1, e) - in_.base_lin_vel(1, e);
-      const double ez = command_(2, e) - in_.base_ang_vel(2, e);
+      const double ex = command_(0, e) - lin(0, e);
+      const double ey = command_(1, e) - lin(1, e);
+      const double ez = command_(2, e) - ang(2, e);
       score_xy_[ue] += std::exp(-(ex * ex + ey * ey) / 0.25) * dt_;
       score_yaw_[ue] += std::exp(-ez * ez / 0.25) * dt_;
+      amp_state(e);
+      info.amp_transition.col(e).head(amp_now_.rows()) = amp_prev_.col(e).template cast<S>();
+      info.amp_transition.col(e).tail(amp_now_.rows()) = amp_now_.col(e).template cast<S>();
     }
-    amp_state(amp_now_);
-    info.amp_transition.topRows(amp_now_.rows()) = amp_prev_.template cast<S>();
-    info.amp_transition.bottomRows(amp_now_.rows()) = amp_now_.template cast<S>();
   }
 
   void finish_episodes(StepInfo<S>& info) {
@@ -875,12 +883,13 @@ class LocomotionTask {
     return t.spawn;
   }
 
-  // AMP state: q, base-frame v, base-frame ω, q̇ (2J + 6)
-  void amp_state(MatX<double>& out) const {
-    out.topRows(j_) = sim_.joint_pos();
-    out.middleRows(j_, 3) = sim_.base_lin_vel_base();
-    out.middleRows(j_ + 3, 3) = sim_.base_ang_vel_base();
-    out.bottomRows(j_) = sim_.joint_vel();
+  // env e's AMP state into amp_now_: q, base-frame v, base-frame ω, q̇ (2J + 6)
+  void amp_state(Index e) {
+    auto out = amp_now_.col(e);
+    out.head(j_) = sim_.joint_pos().col(e);
+    out.segment(j_, 3) = sim_.base_lin_vel_base().col(e);
+    out.segment(j_ + 3, 3) = sim_.base_ang_vel_base().col(e);
+    out.tail(j_) = sim_.joint_vel().col(e);
   }
 
   void observe(Observations<S>& obs) {
@@ -897,15 +906,11 @@ class LocomotionTask {
     auto t0 = now();
     sensors::render(camera_, world_, std::span<const core::Pose<double>>(torso_pose_), depth_,
                     *pool_);
-    obs.depth = depth_.template cast<S>();
     t0 = lap(t0, stats_.depth);
     const ObservationConfig& o = cfg_.obs;
     const ConstMatRef<double> q = sim_.joint_pos();
     const ConstMatRef<double> qd = sim_.joint_vel();
     const ConstMatRef<double> w = sim_.base_ang_vel_base();
-    const ConstMatRef<double> v = sim_.base_lin_vel_base();
-    const ConstMatRef<double> pos = sim_.base_position();
-    const ConstMatRef<double> force = sim_.contact_forces();
     const bool noisy = o.noise_level > 0;
     pool_->parallel_for(n_, [&](Index begin, Index end, int thread) {
       HeightScratch& ws = heights_ws_[static_cast<std::size_t>(thread)];
@@ -920,36 +925,49 @@ class LocomotionTask {
         f.tail(j_) = action_.col(e);
         if (noisy) add_noise(e, f);
         obs.command.col(e) = command_.col(e).cwiseProduct(o.command).template cast<S>();
-        if (!o.privileged) continue;
-        auto p = obs.privileged.col(e);
-        p.head(3) = (v.col(e) * o.lin_vel).template cast<S>();
-        const double c = std::cos(yaw_(0, e)), sn = std::sin(yaw_(0, e));
-        Index k = 0;
-        for (int ix = 0; ix < o.height_nx; ++ix)
-          for (int iy = 0; iy < o.height_ny; ++iy, ++k) {
-            const double dx = grid(o.height_x_lo, o.height_x_hi, ix, o.height_nx);
-            const double dy = grid(o.height_y_lo, o.height_y_hi, iy, o.height_ny);
-            scan.col(k) << pos(0, e) + c * dx - sn * dy, pos(1, e) + sn * dx + c * dy;
-          }
-        world_.heights_at(scan, ground.data());
-        Index row = 3;
-        for (k = 0; k < scan.cols(); ++k) {
-          const double h = std::isfinite(ground[k]) ? ground[k] : -cfg_.terrain.world.tile.pit_depth;
-          p(row++) = S(std::clamp(pos(2, e) - 0.5 - h, -1.0, 1.0) * o.height);
-        }
-        for (int ft = 0; ft < 2; ++ft)
-          p(row++) = S(force.col(e).segment<3>(3 * feet_[std::size_t(ft)]).norm() >
-                               cfg_.contact_threshold
-                           ? 1
-                           : 0);
+        obs.depth.col(e) = depth_.col(e).template cast<S>();
+        amp_state(e);
+        obs.amp_state.col(e) = amp_now_.col(e).template cast<S>();
+        if (o.privileged) privileged(e, obs.privileged.col(e), scan, ground);
       }
+      // the history and its casts per env range too: done serially they were a third of this
+      // stage on two threads
+      const Index count = end - begin;
+      history_[0].push(frame_, std::span<const std::uint8_t>(reset_flag_), begin, end);
+      obs.proprio.middleCols(begin, count) =
+          history_[0].data().middleCols(begin, count).template cast<S>();
+      obs.proprio_frame.middleCols(begin, count) =
+          history_[0].frame(0).middleCols(begin, count).template cast<S>();
     });
-    history_[0].push(frame_, std::span<const std::uint8_t>(reset_flag_));
-    obs.proprio = history_[0].data().template cast<S>();
-    obs.proprio_frame = history_[0].frame(0).template cast<S>();
-    amp_state(amp_now_);
-    obs.amp_state = amp_now_.template cast<S>();
     lap(t0, stats_.observations);
+  }
+
+  // env e's privileged critic observation: base velocity, height scan, foot contacts
+  void privileged(Index e, Eigen::Ref<VecX<S>> p, MatX<double>& scan, VecX<double>& ground) const {
+    const ObservationConfig& o = cfg_.obs;
+    const ConstMatRef<double> v = sim_.base_lin_vel_base();
+    const ConstMatRef<double> pos = sim_.base_position();
+    const ConstMatRef<double> force = sim_.contact_forces();
+    p.head(3) = (v.col(e) * o.lin_vel).template cast<S>();
+    const double c = std::cos(yaw_(0, e)), sn = std::sin(yaw_(0, e));
+    Index k = 0;
+    for (int ix = 0; ix < o.height_nx; ++ix)
+      for (int iy = 0; iy < o.height_ny; ++iy, ++k) {
+        const double dx = grid(o.height_x_lo, o.height_x_hi, ix, o.height_nx);
+        const double dy = grid(o.height_y_lo, o.height_y_hi, iy, o.height_ny);
+        scan.col(k) << pos(0, e) + c * dx - sn * dy, pos(1, e) + sn * dx + c * dy;
+      }
+    world_.heights_at(scan, ground.data());
+    Index row = 3;
+    for (k = 0; k < scan.cols(); ++k) {
+      const double h = std::isfinite(ground[k]) ? ground[k] : -cfg_.terrain.world.tile.pit_depth;
+      p(row++) = S(std::clamp(pos(2, e) - 0.5 - h, -1.0, 1.0) * o.height);
+    }
+    for (int ft = 0; ft < 2; ++ft) {
+      const bool contact =
+          force.col(e).segment<3>(3 * feet_[std::size_t(ft)]).norm() > cfg_.contact_threshold;
+      p(row++) = S(contact ? 1 : 0);
+    }
   }
 
   static double grid(double lo, double hi, int i, int n) {

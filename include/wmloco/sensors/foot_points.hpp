@@ -66,6 +66,14 @@ class FootPoints {
   /// 3 × P, the points in the foot frame (m).
   const MatX<S>& local() const { return local_; }
 
+  /// One foot's points in the world: `out` (3 × P) = R·local + position.
+  void to_world(const core::Pose<S>& pose, MatRef<S> out) const {
+    const Mat3<S> r = pose.rotation.toRotationMatrix();
+    // point by point at fixed size: a 3 × 3 by 3 × P product goes through Eigen's GEMM
+    for (Index i = 0; i < local_.cols(); ++i)
+      out.template block<3, 1>(0, i) = r * local_.template block<3, 1>(0, i) + pose.position;
+  }
+
  private:
   Config config_;
   MatX<S> local_;
@@ -80,14 +88,8 @@ void foot_points_world(const FootPoints<S>& grid, std::span<const core::Pose<S>>
   WMLOCO_REQUIRE(out.rows() == 3 && out.cols() == k * p, "foot_points_world: out must be 3 × ",
                  k * p, ", got ", out.rows(), " × ", out.cols());
   pool.parallel_for(k, [&](Index begin, Index end, int) {
-    for (Index f = begin; f < end; ++f) {
-      const auto& pose = feet[static_cast<std::size_t>(f)];
-      const Mat3<S> r = pose.rotation.toRotationMatrix();
-      // point by point at fixed size: a 3 × 3 by 3 × P product goes through Eigen's GEMM
-      for (Index i = 0; i < p; ++i)
-        out.template block<3, 1>(0, f * p + i) =
-            r * grid.local().template block<3, 1>(0, i) + pose.position;
-    }
+    for (Index f = begin; f < end; ++f)
+      grid.to_world(feet[static_cast<std::size_t>(f)], out.middleCols(f * p, p));
   });
 }
 

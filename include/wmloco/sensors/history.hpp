@@ -41,6 +41,14 @@ class FrameHistory {
   /// so a fresh episode never sees the previous episode's (or zero) history. Otherwise the
   /// env's frames shift one older and the oldest is dropped. `reset` is empty or N long.
   void push(const ConstMatRef<S>& frame, std::span<const std::uint8_t> reset = {}) {
+    push(frame, reset, 0, envs());
+  }
+  /// As `push`, for envs [begin, end) only (`frame` and `reset` still span all N envs): calls
+  /// on disjoint ranges may run in parallel.
+  void push(const ConstMatRef<S>& frame, std::span<const std::uint8_t> reset, Index begin,
+            Index end) {
+    WMLOCO_REQUIRE(0 <= begin && begin <= end && end <= envs(), "FrameHistory::push: envs [", begin,
+                   ", ", end, ") outside [0, ", envs(), ")");
     WMLOCO_REQUIRE(frame.rows() == frame_size_ && frame.cols() == envs(),
                    "FrameHistory::push: frame must be ", frame_size_, " × ", envs(), ", got ",
                    frame.rows(), " × ", frame.cols());
@@ -48,7 +56,7 @@ class FrameHistory {
                    "FrameHistory::push: reset must be empty or ", envs(), " long, got ",
                    reset.size());
     const Index d = frame_size_;
-    for (Index e = 0; e < envs(); ++e) {
+    for (Index e = begin; e < end; ++e) {
       auto col = data_.col(e);
       auto& primed = primed_[static_cast<std::size_t>(e)];
       if (!primed || (!reset.empty() && reset[static_cast<std::size_t>(e)])) {
