@@ -280,3 +280,21 @@ TEST_CASE("the solver's kernels equal Eigen's triangular solve and product at ev
     CHECK(got == got.transpose());  // exactly symmetric
   }
 }
+
+TEST_CASE("the solver's buffers hold the kernels' whole chunks at any row capacity",
+          "[sim][contact]") {
+  // the sweep updates w in 8-row chunks and looks 3 rows past the last one; the Jacobians and
+  // the Delassus matrix are read in 16-row blocks: whatever max_contacts makes of max_rows
+  for (int contacts = 1; contacts <= 24; ++contacts) {
+    sim::Model m = free_box(0.1);
+    m.contact.max_contacts = contacts;
+    const sim::Data d(m);
+    const Index max_rows = 3 * contacts + 2 * m.nv;
+    INFO("max_contacts = " << contacts);
+    CHECK(d.row_velocity.size() >= (max_rows + 7) / 8 * 8);
+    CHECK(d.row_velocity.size() >= max_rows + 4);
+    CHECK(d.jac.rows() >= (max_rows + 15) / 16 * 16);
+    CHECK(d.delassus.size() >= sim::detail::delassus_stride(int(max_rows)) *
+                                   (sim::detail::delassus_stride(int(max_rows)) + 1));
+  }
+}

@@ -205,7 +205,8 @@ struct Data {
     delassus = MatX<double>::Zero(padded_rows, padded_rows + 1);
     row_target = VecX<double>::Zero(max_rows);
     row_lambda = VecX<double>::Zero(max_rows);
-    row_velocity = VecX<double>::Zero(max_rows + 4);  // the sweep reads 3 past the last row
+    // the sweep updates whole 8-row chunks and reads 3 past the last row
+    row_velocity = VecX<double>::Zero(padded_rows + 4);
     row_bound = VecX<double>::Zero(max_rows);
     row_inv_diag = VecX<double>::Zero(max_rows);
     row_softness = VecX<double>::Zero(max_rows);
