@@ -37,9 +37,15 @@ inline void body_pose(const Model& model, Data& data, int i, const ConstVecRef<d
   const Vec3d pp =
       b.parent < 0 ? Vec3d::Zero() : data.body_position[static_cast<std::size_t>(b.parent)];
   p = pp + rp * b.pos;
-  r = rp * b.quat.toRotationMatrix();
-  if (b.joint == JointType::hinge)
-    r = r * Eigen::AngleAxis<double>(q[b.q_index], b.axis).toRotationMatrix();
+  if (b.joint == JointType::hinge) {
+    // Rodrigues on the rotations add_body derived: one 3 × 3 product, not three and a
+    // quaternion and an angle-axis conversion
+    const double angle = q[b.q_index];
+    r.noalias() = rp * (b.rotation + std::sin(angle) * b.rotation_sin +
+                        (1 - std::cos(angle)) * b.rotation_versin);
+  } else {
+    r.noalias() = rp * b.rotation;
+  }
 }
 
 }  // namespace detail

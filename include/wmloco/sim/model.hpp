@@ -46,6 +46,11 @@ struct Body {
   double armature = 0;                       ///< rotor inertia added to the joint [kg·m²]
   double damping = 0;                        ///< viscous joint damping [N·m·s/rad], implicit
   double frictionloss = 0;                   ///< dry joint friction [N·m]
+  // derived by add_body, for the kinematics: with K = [axis]×, the body's rotation in its
+  // parent at joint angle θ is R0 (I + sin θ K + (1 − cos θ) K²) (Rodrigues)
+  Mat3d rotation = Mat3d::Identity();        ///< R0, `quat` as a matrix
+  Mat3d rotation_sin = Mat3d::Zero();        ///< R0 K (hinge)
+  Mat3d rotation_versin = Mat3d::Zero();     ///< R0 K² (hinge)
 };
 
 /// A collision shape attached to a body.
@@ -138,6 +143,14 @@ inline int add_body(Model& model, Body body) {
   if (body.joint == JointType::hinge) {
     WMLOCO_REQUIRE(body.axis.norm() > 0, "sim::add_body: zero hinge axis on '", body.name, "'");
     body.axis.normalize();
+  }
+  body.rotation = body.quat.normalized().toRotationMatrix();
+  if (body.joint == JointType::hinge) {
+    Mat3d k;
+    k << 0, -body.axis.z(), body.axis.y(), body.axis.z(), 0, -body.axis.x(), -body.axis.y(),
+        body.axis.x(), 0;
+    body.rotation_sin = body.rotation * k;
+    body.rotation_versin = body.rotation_sin * k;
   }
   VecX<double> q0(model.nq + nq);
   q0.head(model.nq) = model.q0;
