@@ -143,12 +143,16 @@ inline void rnea_from_kinematics(const Model& model, Data& data, const ConstVecR
   for (int i = 0; i < nb; ++i) {
     const auto ui = static_cast<std::size_t>(i);
     const Body& b = model.bodies[ui];
-    const int n = joint_dofs(b);
     Vec6 acc = b.parent < 0 ? a0 : data.body_acceleration[static_cast<std::size_t>(b.parent)];
-    if (n > 0) {
-      const auto s = data.motion_subspace.middleCols(b.v_index, n);
-      const Vec6 vj = s * v.segment(b.v_index, n);
-      acc += s * a.segment(b.v_index, n) + cross_motion(data.body_velocity[ui], vj);
+    // at the joint's fixed size: through a dynamic-width block, Eigen dispatches a GEMV
+    if (b.joint == JointType::hinge) {
+      const auto s = data.motion_subspace.col(b.v_index);
+      const Vec6 vj = s * v[b.v_index];
+      acc += s * a[b.v_index] + cross_motion(data.body_velocity[ui], vj);
+    } else if (b.joint == JointType::free) {
+      const auto s = data.motion_subspace.middleCols<6>(b.v_index);
+      const Vec6 vj = s * v.segment<6>(b.v_index);
+      acc += s * a.segment<6>(b.v_index) + cross_motion(data.body_velocity[ui], vj);
     }
     data.body_acceleration[ui] = acc;
     const RigidInertia& in = data.body_inertia[ui];
@@ -159,11 +163,12 @@ inline void rnea_from_kinematics(const Model& model, Data& data, const ConstVecR
   for (int i = nb - 1; i >= 0; --i) {
     const auto ui = static_cast<std::size_t>(i);
     const Body& b = model.bodies[ui];
-    const int n = joint_dofs(b);
-    if (n > 0) {
-      tau.segment(b.v_index, n) =
-          data.motion_subspace.middleCols(b.v_index, n).transpose() * data.body_force[ui];
-      if (b.joint == JointType::hinge) tau[b.v_index] += b.armature * a[b.v_index];
+    if (b.joint == JointType::hinge) {
+      tau[b.v_index] = data.motion_subspace.col(b.v_index).dot(data.body_force[ui]) +
+                       b.armature * a[b.v_index];
+    } else if (b.joint == JointType::free) {
+      tau.segment<6>(b.v_index) =
+          data.motion_subspace.middleCols<6>(b.v_index).transpose() * data.body_force[ui];
     }
     if (b.parent >= 0) data.body_force[static_cast<std::size_t>(b.parent)] += data.body_force[ui];
   }
