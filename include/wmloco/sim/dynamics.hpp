@@ -164,8 +164,8 @@ inline void rnea_from_kinematics(const Model& model, Data& data, const ConstVecR
     const auto ui = static_cast<std::size_t>(i);
     const Body& b = model.bodies[ui];
     if (b.joint == JointType::hinge) {
-      tau[b.v_index] = data.motion_subspace.col(b.v_index).dot(data.body_force[ui]) +
-                       b.armature * a[b.v_index];
+      tau[b.v_index] =
+          data.motion_subspace.col(b.v_index).dot(data.body_force[ui]) + b.armature * a[b.v_index];
     } else if (b.joint == JointType::free) {
       tau.segment<6>(b.v_index) =
           data.motion_subspace.middleCols<6>(b.v_index).transpose() * data.body_force[ui];
