@@ -930,8 +930,8 @@ class LocomotionTask {
         obs.amp_state.col(e) = amp_now_.col(e).template cast<S>();
         if (o.privileged) privileged(e, obs.privileged.col(e), scan, ground);
       }
-      // the history and its casts per env range too: done serially they were a third of this
-      // stage on two threads
+      // the history and its casts per env range too: done serially after the loop, they took
+      // ≈ 20 µs of this stage's 60–70 a step (N 64, two threads)
       const Index count = end - begin;
       history_[0].push(frame_, std::span<const std::uint8_t>(reset_flag_), begin, end);
       obs.proprio.middleCols(begin, count) =
