@@ -146,9 +146,7 @@ inline int add_body(Model& model, Body body) {
   }
   body.rotation = body.quat.normalized().toRotationMatrix();
   if (body.joint == JointType::hinge) {
-    Mat3d k;
-    k << 0, -body.axis.z(), body.axis.y(), body.axis.z(), 0, -body.axis.x(), -body.axis.y(),
-        body.axis.x(), 0;
+    const Mat3d k = skew(body.axis);
     body.rotation_sin = body.rotation * k;
     body.rotation_versin = body.rotation_sin * k;
   }
