@@ -12,6 +12,7 @@
 
 #include <wmloco/wmloco.hpp>
 
+#include "agent_settings.hpp"
 #include "command_line.hpp"
 #ifdef WMLOCO_HAVE_MUJOCO
 #include "../mujoco/mujoco_sim.hpp"
@@ -45,56 +46,13 @@ inline RunConfig default_config() {
 /// Registers every setting of `c` (keys are what --set and config files use).
 inline train::Settings make_settings(RunConfig& c) {
   train::Settings s;
-  auto& a = c.agent;
-  s.add_choice(
-      "method", {"wmloco", "ppo"},
-      [&a](const std::string& v) {
-        a.method = v == "ppo" ? agent::Method::ppo : agent::Method::wmloco;
-      },
-      [&a] { return std::string(agent::name_of(a.method)); }, "which agent");
+  add_agent_settings(s, c.agent);
   add_choice(s, "terrain", {"stairs", "gap", "stones", "mixed"}, c.terrain,
              "training terrain: a flat column and the class's column (mixed: all classes)");
   add_choice(s, "backend", {"reference", "mujoco"}, c.backend,
              "the simulator (mujoco: in programs built with MuJoCo)");
   s.add("model", c.model, "the G1 12-DoF MJCF file");
   s.add("motion", c.motion, "AMP motion clip (wmloco-motion v1 CSV); empty: procedural walk");
-  s.add("seed", a.seed, "seed of the agent, the trainer and (via env.seed) the envs");
-  s.add("agent.world_model_coef", a.world_model_coef, "weight of L_WM in the joint objective");
-  s.add("agent.detach_features", a.detach_features, "stop PPO gradients into the RSSM (WMP)");
-  s.add("agent.proprio_embed", a.proprio_embed, "proprio embedding size");
-  s.add("agent.init_action_std", a.init_action_std, "initial action noise std");
-  s.add("agent.use_amp", a.use_amp, "adversarial motion prior on");
-  s.add("amp.reward_scale", a.amp.reward_scale, "style reward coefficient");
-  s.add("amp.gradient_penalty", a.amp.gradient_penalty, "discriminator gradient penalty λ");
-  s.add("amp.learning_rate", a.amp.learning_rate, "discriminator learning rate");
-  s.add("rssm.deter", a.world_model.deter, "deterministic state size h");
-  s.add("rssm.stoch", a.world_model.stoch, "stochastic latent size z (Gaussian)");
-  s.add("rssm.hidden", a.world_model.hidden, "RSSM hidden width");
-  s.add("rssm.interval", a.world_model.interval, "an RSSM step every K control steps (WMP: 5)");
-  s.add("rssm.beta", a.world_model.beta, "β of the KL term");
-  s.add("rssm.kl_balancing", a.world_model.kl_balancing, "DreamerV3 KL balancing");
-  s.add("rssm.free_nats", a.world_model.free_nats, "free nats per sample (0 = off)");
-  s.add("rssm.reward_scale", a.world_model.reward_scale, "weight of the reward MSE");
-  s.add("actor.experts", a.actor.experts, "actor MoE experts");
-  s.add("actor.expert_hidden", a.actor.expert_hidden, "actor expert MLP hidden sizes");
-  s.add("critic.experts", a.critic.experts, "critic MoE experts");
-  s.add("critic.expert_hidden", a.critic.expert_hidden, "critic expert MLP hidden sizes");
-  s.add("agent.proprio_encoder_hidden", a.proprio_encoder_hidden, "proprio encoder hidden sizes");
-  s.add("rssm.decoder_hidden", a.world_model.decoder_hidden, "proprio/reward decoder hidden sizes");
-  s.add("amp.hidden", a.amp.hidden, "discriminator hidden sizes");
-  auto& p = a.ppo;
-  s.add("ppo.steps_per_env", p.steps_per_env, "T: steps collected per env per iteration");
-  s.add("ppo.learning_epochs", p.learning_epochs, "epochs per update");
-  s.add("ppo.mini_batches", p.mini_batches, "minibatches per epoch (must divide env.num_envs)");
-  s.add("ppo.learning_rate", p.learning_rate, "initial learning rate");
-  s.add("ppo.schedule_adaptive", p.schedule_adaptive, "KL-adaptive learning rate");
-  s.add("ppo.desired_kl", p.desired_kl, "target KL");
-  s.add("ppo.gamma", p.gamma, "discount");
-  s.add("ppo.lam", p.lam, "GAE λ");
-  s.add("ppo.clip_param", p.clip_param, "PPO clip ε");
-  s.add("ppo.entropy_coef", p.entropy_coef, "entropy bonus");
-  s.add("ppo.value_loss_coef", p.value_loss_coef, "value loss coefficient");
-  s.add("ppo.max_grad_norm", p.max_grad_norm, "global gradient-norm clip");
   auto& e = c.env;
   s.add("env.num_envs", e.num_envs, "N parallel envs");
   s.add("env.threads", e.threads, "worker threads (sensors, rewards, physics)");

@@ -19,6 +19,7 @@
 /// and the tape forward compute the same numbers (tested with resets mid-interval). I = 1 is
 /// the paper's reading: the world model steps every control step with a_{k−1}.
 
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -59,18 +60,25 @@ Model<S> make_model(const Config& config) {
   m.cfg = resolve(config);
   const auto& c = m.cfg;
   core::Rng rng(c.seed, 0xA6E17);
-  m.proprio_encoder =
-      nn::make_mlp(m.arena, "proprio_encoder",
-                   nn::MlpConfig{c.inputs.proprio, c.proprio_encoder_hidden, c.proprio_embed,
-                                 nn::Activation::elu, nn::Activation::elu},
-                   rng);
-  m.depth_encoder = nn::make_conv_encoder(m.arena, "depth_encoder", c.inputs.depth, rng);
+  if (c.has_proprio_encoder())
+    m.proprio_encoder =
+        nn::make_mlp(m.arena, "proprio_encoder",
+                     nn::MlpConfig{c.inputs.proprio, c.proprio_encoder_hidden, c.proprio_embed,
+                                   nn::Activation::elu, nn::Activation::elu},
+                     rng);
+  if (c.has_depth())
+    m.depth_encoder = nn::make_conv_encoder(m.arena, "depth_encoder", c.inputs.depth, rng);
   if (c.has_world_model()) m.world_model = rssm::make_weights(c.world_model, m.arena, "wm", rng);
   m.actor = nn::make_moe(m.arena, "actor", c.actor, rng);
   m.critic = nn::make_moe(m.arena, "critic", c.critic, rng);
+  if (c.orthogonal_init) {
+    for (const auto& e : m.actor.experts) nn::init_orthogonal(m.arena, e, std::sqrt(2.0), 0.01, rng);
+    for (const auto& e : m.critic.experts) nn::init_orthogonal(m.arena, e, std::sqrt(2.0), 1.0, rng);
+  }
   m.action_dist = nn::make_diag_gaussian(m.arena, "action",
                                          nn::GaussianConfig{c.inputs.action, c.init_action_std});
   m.proprio_normalizer = nn::Normalizer<S>(c.inputs.proprio);
+  m.proprio_normalizer.clip = static_cast<S>(c.observation_clip);
   if (c.use_amp) m.discriminator = amp::make_discriminator(c.amp, m.amp_arena, "amp", rng);
   return m;
 }
@@ -153,9 +161,16 @@ Forward forward(Model<S>& m, autodiff::Tape<S>& t, const Batch<S>& b) {
   namespace ad = autodiff;
   const auto& c = m.cfg;
   const Index cols = b.steps * b.envs;
-  const auto e_p = nn::forward(t, m.arena, m.proprio_encoder, t.view(b.proprio));
-  const auto e_d = nn::forward(t, m.arena, m.depth_encoder, t.view(b.depth));
-  std::vector<ad::Var> policy_parts{e_p, t.view(b.command), e_d};
+  const auto e_p = c.has_proprio_encoder()
+                       ? nn::forward(t, m.arena, m.proprio_encoder, t.view(b.proprio))
+                       : t.view(b.proprio);
+  std::vector<ad::Var> policy_parts{e_p};
+  if (c.inputs.command > 0) policy_parts.push_back(t.view(b.command));
+  ad::Var e_d{};
+  if (c.has_depth()) {
+    e_d = nn::forward(t, m.arena, m.depth_encoder, t.view(b.depth));
+    policy_parts.push_back(e_d);
+  }
   Forward out;
   if (c.has_world_model()) {
     const Index interval = c.world_model.interval, envs = b.envs;
@@ -190,7 +205,9 @@ Forward forward(Model<S>& m, autodiff::Tape<S>& t, const Batch<S>& b) {
                       at_wm_steps(t.view(b.wm_reward))});
     out.world_model_loss = out.world_model.total;
   }
-  const auto x = ad::concat_rows(t, std::span<const ad::Var>(policy_parts));
+  const auto x = policy_parts.size() == 1
+                     ? policy_parts.front()
+                     : ad::concat_rows(t, std::span<const ad::Var>(policy_parts));
   out.mean = nn::forward(t, m.arena, m.actor, x);
   const auto critic_in =
       c.inputs.privileged > 0 ? ad::concat_rows(t, {x, t.view(b.privileged)}) : x;
@@ -250,15 +267,16 @@ ActWorkspace<S> make_act_workspace(const Model<S>& m, Index capacity) {
   ActWorkspace<S> ws;
   ws.capacity = capacity;
   ws.proprio.resize(c.inputs.proprio, capacity);
-  ws.proprio_encoder = nn::make_workspace<S>(m.proprio_encoder, capacity);
-  ws.depth_encoder = nn::make_workspace<S>(m.depth_encoder, capacity);
+  if (c.has_proprio_encoder())
+    ws.proprio_encoder = nn::make_workspace<S>(m.proprio_encoder, capacity);
+  if (c.has_depth()) ws.depth_encoder = nn::make_workspace<S>(m.depth_encoder, capacity);
   if (c.has_world_model())
     ws.world_model = rssm::make_workspace<S>(c.world_model, m.world_model, capacity);
   if (c.has_world_model() && c.world_model.interval > 1)
     ws.wm_action.resize(c.world_model.action_input(), capacity);
   ws.policy_input.resize(c.policy_input(), capacity);
   ws.critic_input.resize(c.critic.in, capacity);
-  ws.embed.resize(c.proprio_embed + c.depth_embed(), capacity);
+  ws.embed.resize(c.proprio_features() + c.depth_embed(), capacity);
   ws.actor = nn::make_workspace<S>(m.actor, capacity);
   ws.critic = nn::make_workspace<S>(m.critic, capacity);
   return ws;
@@ -318,11 +336,15 @@ void policy_step(const Model<S>& m, ActorState<S>& s, const ObservationView<S>& 
   else
     proprio = obs.proprio;
   auto x = ws.policy_input.leftCols(n);
-  const Index pe = c.proprio_embed, de = c.depth_embed(), cmd = c.inputs.command;
-  nn::forward(m.arena, m.proprio_encoder, proprio, x.topRows(pe), ws.proprio_encoder);
+  const Index pe = c.proprio_features(), de = c.depth_embed(), cmd = c.inputs.command;
+  if (c.has_proprio_encoder())
+    nn::forward(m.arena, m.proprio_encoder, proprio, x.topRows(pe), ws.proprio_encoder);
+  else
+    x.topRows(pe) = proprio;
   x.middleRows(pe, cmd) = obs.command;
-  const auto e_d = nn::forward(m.arena, m.depth_encoder, obs.depth, ws.depth_encoder);
-  x.middleRows(pe + cmd, de) = e_d;
+  if (c.has_depth())
+    x.middleRows(pe + cmd, de) =
+        nn::forward(m.arena, m.depth_encoder, obs.depth, ws.depth_encoder);
   if (c.has_world_model()) {
     const Index interval = c.world_model.interval, a = c.inputs.action;
     if (interval > 1) {
@@ -343,7 +365,7 @@ void policy_step(const Model<S>& m, ActorState<S>& s, const ObservationView<S>& 
     if (s.step % interval == 0) {
       auto embed = ws.embed.leftCols(n);
       embed.topRows(pe) = x.topRows(pe);
-      embed.bottomRows(de) = e_d;
+      embed.bottomRows(de) = x.middleRows(pe + cmd, de);
       if (interval == 1) {
         rssm::observe(c.world_model, m.arena, m.world_model, s.world_model, s.prev_action, embed,
                       wm_noise, deterministic, ws.world_model);

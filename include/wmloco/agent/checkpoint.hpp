@@ -68,6 +68,9 @@ std::vector<nn::TensorView<S>> checkpoint_tensors(Model<S>& m, Trainer<S>& tr) {
   add(v, "actor/wm_pending", tr.actor.wm_pending);
   add(v, "actor/start", tr.start);
   add(v, "actor/last_reward", tr.last_reward);
+  add(v, "normalizer/return/discounted", tr.discounted_return);  // agent.normalize_rewards only
+  add(v, "normalizer/return/mean", tr.return_stats.mean);
+  add(v, "normalizer/return/var", tr.return_stats.var);
   return v;
 }
 
@@ -111,6 +114,7 @@ void save_checkpoint(const std::string& dir, Model<S>& m, Trainer<S>& tr) {
   j.set("amp_adam_step", static_cast<long long>(tr.amp_adam_state.step));
   j.set("proprio_normalizer_count", m.proprio_normalizer.count);
   j.set("amp_normalizer_count", m.discriminator.normalizer.count);
+  j.set("return_normalizer_count", tr.return_stats.count);
   j.set("actor_step", static_cast<long long>(tr.actor.step));
   j.set("rng", detail::rng_json(tr.rng.state()));
   core::write_file_atomic(dir + "/state.json", j.dump(2) + "\n");
@@ -136,6 +140,8 @@ void load_checkpoint(const std::string& dir, Model<S>& m, Trainer<S>& tr) {
   tr2.actor = tr.actor;
   tr2.start = tr.start;
   tr2.last_reward = tr.last_reward;
+  tr2.discounted_return = tr.discounted_return;
+  tr2.return_stats = tr.return_stats;
   const auto counter = nn::load_tensors(dir + "/tensors.bin", detail::checkpoint_tensors(m2, tr2));
   const auto iteration = j.at("iteration").as_int("iteration");
   const auto* actor_step = j.find("actor_step");
@@ -162,6 +168,10 @@ void load_checkpoint(const std::string& dir, Model<S>& m, Trainer<S>& tr) {
   tr.actor.step = step;
   tr.start = std::move(tr2.start);
   tr.last_reward = std::move(tr2.last_reward);
+  tr.discounted_return = std::move(tr2.discounted_return);
+  tr.return_stats = tr2.return_stats;
+  if (const auto* count = j.find("return_normalizer_count"))
+    tr.return_stats.count = count->as_number("return_normalizer_count");
   tr.adam.lr = j.at("learning_rate").as_number("learning_rate");
   tr.rng.set_state(detail::rng_state(j.at("rng")));
   tr.iteration = iteration;

@@ -28,7 +28,7 @@ struct Inputs {
   Index privileged = 0;  ///< extra critic inputs (0 = symmetric actor-critic)
   Index action = 12;
   Index amp_state = 30;
-  nn::ConvEncoderConfig depth{};  ///< 1 × 18 × 32 by default
+  nn::ConvEncoderConfig depth{};  ///< 1 × 18 × 32 by default; 0 × 0 pixels: no depth input
 };
 
 struct Config {
@@ -36,6 +36,8 @@ struct Config {
   Inputs inputs{};
   // shared encoders
   std::vector<Index> proprio_encoder_hidden{256};
+  /// 0: no shared proprio encoder — the actor and the critic each read the normalised
+  /// proprioception itself, so nothing but the log-std is shared (CleanRL's separate networks)
   Index proprio_embed = 128;
   // the world model (WM-LOCO only); embed/action/proprio are set from the inputs
   rssm::Config world_model{};
@@ -49,7 +51,15 @@ struct Config {
   nn::MoeConfig actor{.in = 0, .out = 0, .experts = 4, .expert_hidden = {256, 128}};
   nn::MoeConfig critic{.in = 0, .out = 1, .experts = 4, .expert_hidden = {256, 128}};
   double init_action_std = 1.0;   ///< rsl_rl's init_noise_std
+  /// CleanRL's layer_init for the actor and critic: orthogonal weights (gain √2 hidden, 0.01 on
+  /// the actor's output, 1 on the critic's), zero biases; false: PyTorch's nn.Linear default
+  bool orthogonal_init = false;
   bool normalize_proprio = true;  ///< running normaliser on the proprio history (rsl_rl's)
+  double observation_clip = 0;    ///< clip the normalised proprio to ±this (0: none; CleanRL 10)
+  /// scale rewards by the running std of the discounted return (Gymnasium's NormalizeReward, as
+  /// CleanRL's MuJoCo PPO), then clip to ±reward_clip
+  bool normalize_rewards = false;
+  double reward_clip = 10;
   // learning
   ppo::Config ppo{};
   double adam_eps = 1e-8;
@@ -58,11 +68,16 @@ struct Config {
   std::uint64_t seed = 1;
 
   bool has_world_model() const { return method == Method::wmloco; }
+  bool has_proprio_encoder() const { return proprio_embed > 0; }
+  bool has_depth() const { return inputs.depth.height * inputs.depth.width > 0; }
+  /// What the proprioception contributes to the policy input: its embedding, or itself.
+  Index proprio_features() const { return has_proprio_encoder() ? proprio_embed : inputs.proprio; }
   Index policy_input() const {
-    return proprio_embed + inputs.command + depth_embed() +
+    return proprio_features() + inputs.command + depth_embed() +
            (has_world_model() ? world_model.feature : 0);
   }
   Index depth_embed() const {
+    if (!has_depth()) return 0;
     const auto grids = nn::encoder_grids(inputs.depth);
     return inputs.depth.stage_channels.back() * grids.back().first * grids.back().second;
   }
@@ -75,12 +90,17 @@ inline Config resolve(Config c) {
   WMLOCO_REQUIRE(in.proprio > 0 && in.proprio_frame > 0, "agent.inputs.proprio sizes must be > 0");
   WMLOCO_REQUIRE(in.action > 0, "agent.inputs.action must be > 0, got ", in.action);
   WMLOCO_REQUIRE(in.command >= 0 && in.privileged >= 0, "agent.inputs sizes must be >= 0");
-  WMLOCO_REQUIRE(c.proprio_embed > 0, "agent.proprio_embed must be > 0, got ", c.proprio_embed);
+  WMLOCO_REQUIRE(c.proprio_embed >= 0, "agent.proprio_embed must be >= 0, got ", c.proprio_embed);
+  WMLOCO_REQUIRE(c.observation_clip >= 0, "agent.observation_clip must be >= 0, got ",
+                 c.observation_clip);
+  WMLOCO_REQUIRE(c.reward_clip > 0, "agent.reward_clip must be > 0, got ", c.reward_clip);
+  WMLOCO_REQUIRE(!c.has_world_model() || c.has_depth(),
+                 "method wmloco needs a depth image: the env gives none (use method ppo)");
   WMLOCO_REQUIRE(c.world_model_coef >= 0, "agent.world_model_coef must be >= 0, got ",
                  c.world_model_coef);
   WMLOCO_REQUIRE(c.init_action_std > 0, "agent.init_action_std must be > 0, got ",
                  c.init_action_std);
-  c.world_model.embed = c.proprio_embed + c.depth_embed();
+  c.world_model.embed = c.proprio_features() + c.depth_embed();
   c.world_model.action = in.action;
   c.world_model.proprio = in.proprio_frame;
   c.world_model.depth = in.depth;

@@ -80,8 +80,11 @@ struct Trainer {
   nn::MlpWorkspace<S> amp_ws;
   // per-step scratch of act/record, sized once for the N envs
   MatX<S> value;                       ///< [1 × N]
-  RowVecX<S> log_prob, reward, style;  ///< [N]
+  RowVecX<S> log_prob, reward, style;  ///< [N]; `reward` is the step's total before scaling
   std::vector<Index> ended;            ///< envs whose episode ended this step
+  // agent.normalize_rewards only (else empty)
+  MatX<S> discounted_return;         ///< [1 × N] running discounted return of each env
+  nn::Normalizer<S> return_stats{0};  ///< its running variance (the reward scale)
 };
 
 template <Scalar S>
@@ -103,6 +106,10 @@ Trainer<S> make_trainer(const Model<S>& m, Index envs) {
   tr.reward.resize(envs);
   tr.style.resize(envs);
   tr.ended.reserve(static_cast<std::size_t>(envs));
+  if (m.cfg.normalize_rewards) {
+    tr.discounted_return = MatX<S>::Zero(1, envs);
+    tr.return_stats = nn::Normalizer<S>(1);
+  }
   return tr;
 }
 
@@ -174,7 +181,16 @@ void record(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, Index t, ConstMatArg<S> 
   }
   WMLOCO_REQUIRE(total.allFinite(), "non-finite reward at rollout step ", t,
                  " (check the env's reward terms and the AMP state)");
-  st.rewards.row(t) = total;
+  if (m.cfg.normalize_rewards) {
+    // Gymnasium's NormalizeReward: r / σ(discounted return), the return restarting per episode
+    const S gamma = static_cast<S>(m.cfg.ppo.gamma), clip = static_cast<S>(m.cfg.reward_clip);
+    tr.discounted_return = tr.discounted_return * gamma + total;
+    tr.return_stats.update(tr.discounted_return);
+    const S scale = S(1) / std::sqrt(tr.return_stats.var(0) + S(1e-8));
+    st.rewards.row(t) = (total * scale).cwiseMax(-clip).cwiseMin(clip);
+  } else {
+    st.rewards.row(t) = total;
+  }
   auto& ended = tr.ended;
   ended.clear();
   for (Index e = 0; e < n; ++e) {
@@ -185,6 +201,7 @@ void record(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, Index t, ConstMatArg<S> 
         truncated[static_cast<std::size_t>(e)] && !terminated[static_cast<std::size_t>(e)];
     tr.last_reward(0, e) = done ? S(0) : total(e);
     if (done) ended.push_back(e);
+    if (done && m.cfg.normalize_rewards) tr.discounted_return(0, e) = 0;
   }
   reset(m, tr.actor, ended);
   for (Index e : ended) tr.start(0, e) = 1;
@@ -206,8 +223,9 @@ void compute_returns(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, const Observati
   policy_step(m, peek, next, noise, false, mean, last, tr.act_ws);
   const S gamma = static_cast<S>(m.cfg.ppo.gamma), lam = static_cast<S>(m.cfg.ppo.lam);
   ppo::bootstrap_time_outs(gamma, st.rewards, st.values, st.time_outs);
-  ppo::compute_gae(gamma, lam, m.cfg.ppo.normalize_advantages, st.rewards, st.dones, st.values,
-                   last, st.returns, st.advantages);
+  const auto& p = m.cfg.ppo;
+  ppo::compute_gae(gamma, lam, p.normalize_advantages && !p.normalize_advantage_per_mini_batch,
+                   st.rewards, st.dones, st.values, last, st.returns, st.advantages);
 }
 
 /// What one update did (means over its minibatches).
@@ -220,24 +238,39 @@ struct UpdateStats {
 
 namespace detail {
 
-/// Copies the time-major columns of the chosen envs: [dim × T·N] → [dim × T·B].
+/// Copies the chosen columns of a [dim × T·N] field: [dim × T·N] → [dim × columns].
 template <Scalar S>
-void gather(const MatX<S>& from, Index steps, Index envs, const std::vector<Index>& pick,
-            MatX<S>& to) {
-  const Index b = static_cast<Index>(pick.size());
-  to.resize(from.rows(), steps * b);
-  for (Index t = 0; t < steps; ++t)
-    for (Index k = 0; k < b; ++k)
-      to.col(t * b + k) = from.col(t * envs + pick[static_cast<std::size_t>(k)]);
+void gather(const MatX<S>& from, const std::vector<Index>& columns, MatX<S>& to) {
+  to.resize(from.rows(), static_cast<Index>(columns.size()));
+  for (std::size_t i = 0; i < columns.size(); ++i) to.col(Index(i)) = from.col(columns[i]);
 }
 
-/// [T × N] per-step scalars of the chosen envs as a time-major row [1 × T·B].
+/// [T × N] per-step scalars at the chosen columns (column t·N + n is step t of env n), as a row.
 template <Scalar S>
-void gather_scalars(const MatX<S>& from, const std::vector<Index>& pick, MatX<S>& to) {
-  const Index steps = from.rows(), b = static_cast<Index>(pick.size());
-  to.resize(1, steps * b);
-  for (Index t = 0; t < steps; ++t)
-    for (Index k = 0; k < b; ++k) to(0, t * b + k) = from(t, pick[static_cast<std::size_t>(k)]);
+void gather_scalars(const MatX<S>& from, const std::vector<Index>& columns, MatX<S>& to) {
+  const Index envs = from.cols();
+  to.resize(1, static_cast<Index>(columns.size()));
+  for (std::size_t i = 0; i < columns.size(); ++i)
+    to(0, Index(i)) = from(columns[i] / envs, columns[i] % envs);
+}
+
+/// The storage columns of each minibatch of one epoch. A recurrent agent (the world model)
+/// needs whole sequences: a permutation of the envs, each part's columns time-major (step t of
+/// the part's envs at [t·B, (t+1)·B)). Without recurrence the samples themselves are shuffled,
+/// as rsl_rl's and CleanRL's feed-forward generators do.
+template <class Rng>
+std::vector<std::vector<Index>> minibatch_columns(bool recurrent, Index steps, Index envs,
+                                                  Index mini_batches, Rng& rng) {
+  std::vector<std::vector<Index>> out;
+  if (recurrent) {
+    for (const auto& pick : ppo::env_minibatches(envs, mini_batches, rng)) {
+      auto& columns = out.emplace_back();
+      for (Index t = 0; t < steps; ++t)
+        for (Index e : pick) columns.push_back(t * envs + e);
+    }
+    return out;
+  }
+  return ppo::sample_minibatches(steps * envs, mini_batches, rng);
 }
 
 inline void require_finite(double v, const char* term, std::int64_t iteration, Index epoch,
@@ -266,16 +299,15 @@ UpdateStats update(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, const amp::Motion
   Index count = 0;
   auto& t = tr.tape;
   for (Index epoch = 0; epoch < c.ppo.learning_epochs; ++epoch) {
-    const auto batches = ppo::env_minibatches(N, c.ppo.mini_batches, tr.rng);
+    const bool recurrent = c.has_world_model();
+    const auto batches = detail::minibatch_columns(recurrent, T, N, c.ppo.mini_batches, tr.rng);
     for (std::size_t k = 0; k < batches.size(); ++k) {
-      const auto& pick = batches[k];
-      const Index B = static_cast<Index>(pick.size());
-      b.steps = T;
+      const auto& columns = batches[k];
+      const Index B = static_cast<Index>(columns.size()) / (recurrent ? T : 1);
+      b.steps = recurrent ? T : 1;
       b.envs = B;
       b.phase = r.phase;
-      auto g = [&](Group grp, MatX<S>& to) {
-        detail::gather(st.observations[grp], T, N, pick, to);
-      };
+      auto g = [&](Group grp, MatX<S>& to) { detail::gather(st.observations[grp], columns, to); };
       g(g_proprio, b.proprio);
       g(g_proprio_frame, b.proprio_frame);
       g(g_depth, b.depth);
@@ -285,20 +317,22 @@ UpdateStats update(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, const amp::Motion
       g(g_wm_noise, b.wm_noise);
       g(g_wm_reward, b.wm_reward);
       g(g_wm_start, b.wm_starts);
-      detail::gather(st.actions, T, N, pick, b.actions);
-      detail::gather(st.action_mean, T, N, pick, old_mean);
-      detail::gather(st.action_std, T, N, pick, old_std);
-      detail::gather_scalars(st.episode_starts, pick, b.starts);
-      detail::gather_scalars(st.log_probs, pick, old_log_prob);
-      detail::gather_scalars(st.advantages, pick, advantages);
-      detail::gather_scalars(st.returns, pick, returns);
-      detail::gather_scalars(st.values, pick, old_values);
-      if (c.has_world_model()) {
+      detail::gather(st.actions, columns, b.actions);
+      detail::gather(st.action_mean, columns, old_mean);
+      detail::gather(st.action_std, columns, old_std);
+      detail::gather_scalars(st.episode_starts, columns, b.starts);
+      detail::gather_scalars(st.log_probs, columns, old_log_prob);
+      detail::gather_scalars(st.advantages, columns, advantages);
+      detail::gather_scalars(st.returns, columns, returns);
+      detail::gather_scalars(st.values, columns, old_values);
+      if (c.ppo.normalize_advantages && c.ppo.normalize_advantage_per_mini_batch)
+        ppo::normalize(advantages);
+      if (recurrent) {
         b.initial_deter.resize(r.initial_deter.rows(), B);
         b.initial_stoch.resize(r.initial_stoch.rows(), B);
-        for (Index j = 0; j < B; ++j) {
-          b.initial_deter.col(j) = r.initial_deter.col(pick[static_cast<std::size_t>(j)]);
-          b.initial_stoch.col(j) = r.initial_stoch.col(pick[static_cast<std::size_t>(j)]);
+        for (Index j = 0; j < B; ++j) {  // the envs of step 0's columns
+          b.initial_deter.col(j) = r.initial_deter.col(columns[static_cast<std::size_t>(j)]);
+          b.initial_stoch.col(j) = r.initial_stoch.col(columns[static_cast<std::size_t>(j)]);
         }
       }
       t.clear();
@@ -348,7 +382,7 @@ UpdateStats update(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, const amp::Motion
       }
       if (c.use_amp) {
         // the discriminator on this minibatch's transitions against as many expert pairs
-        detail::gather(st.observations[g_amp_transition], T, N, pick, amp_policy);
+        detail::gather(st.observations[g_amp_transition], columns, amp_policy);
         amp_expert.resize(amp_policy.rows(), amp_policy.cols());
         amp::sample_pairs(*expert, control_dt, amp_expert, tr.rng);
         auto& d = m.discriminator;

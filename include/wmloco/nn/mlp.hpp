@@ -51,6 +51,18 @@ Mlp make_mlp(ParamArena<S>& arena, const std::string& name, const MlpConfig& cfg
   return m;
 }
 
+/// Re-initialises an MLP as CleanRL's `layer_init` does: orthogonal weights (gain
+/// `hidden_gain` for the hidden Linears, `output_gain` for the output one) and zero biases.
+template <Scalar S>
+void init_orthogonal(ParamArena<S>& arena, const Mlp& m, double hidden_gain, double output_gain,
+                     core::Rng& rng) {
+  for (std::size_t i = 0; i < m.linears.size(); ++i) {
+    const auto& l = m.linears[i];
+    orthogonal(arena.value(l.w), rng, i + 1 < m.linears.size() ? hidden_gain : output_gain);
+    if (l.b.valid()) arena.value(l.b).setZero();
+  }
+}
+
 /// The MLP on the tape. \param x [in × batch] \return [out × batch]
 template <Scalar S>
 autodiff::Var forward(autodiff::Tape<S>& t, ParamArena<S>& arena, const Mlp& m,

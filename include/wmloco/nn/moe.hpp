@@ -1,6 +1,7 @@
 #pragma once
 /// \file The mixture-of-experts layer: a softmax gate over K expert MLPs,
-/// y = Σ_k softmax(G·x + g)_k · expert_k(x).
+/// y = Σ_k softmax(G·x + g)_k · expert_k(x). With K = 1 the gate is the constant 1 (its weights
+/// would get no gradient), so there is none: the layer is its expert MLP.
 
 #include <string>
 #include <vector>
@@ -20,7 +21,7 @@ struct MoeConfig {
   Activation activation = Activation::elu;     ///< experts' hidden activation
 };
 
-/// Handles: "<name>.gate" (Linear in → K), "<name>.expert<k>" (MLPs in → out).
+/// Handles: "<name>.gate" (Linear in → K, K > 1 only), "<name>.expert<k>" (MLPs in → out).
 struct Moe {
   MoeConfig cfg;
   Linear gate;
@@ -32,7 +33,9 @@ Moe make_moe(ParamArena<S>& arena, const std::string& name, const MoeConfig& cfg
              core::Rng& rng) {
   WMLOCO_REQUIRE(cfg.experts > 0, "MoeConfig.experts must be > 0 for '", name, "', got ",
                  cfg.experts);
-  Moe m{cfg, make_linear(arena, name + ".gate", {.in = cfg.in, .out = cfg.experts}, rng), {}};
+  Moe m{cfg, {}, {}};
+  if (cfg.experts > 1)
+    m.gate = make_linear(arena, name + ".gate", {.in = cfg.in, .out = cfg.experts}, rng);
   for (Index k = 0; k < cfg.experts; ++k)
     m.experts.push_back(make_mlp(arena, name + ".expert" + std::to_string(k),
                                  {.in = cfg.in, .hidden = cfg.expert_hidden, .out = cfg.out,
@@ -45,6 +48,7 @@ Moe make_moe(ParamArena<S>& arena, const std::string& name, const MoeConfig& cfg
 template <Scalar S>
 autodiff::Var forward(autodiff::Tape<S>& t, ParamArena<S>& arena, const Moe& m,
                       autodiff::Var x) {
+  if (m.cfg.experts == 1) return forward(t, arena, m.experts.front(), x);
   const auto gates = autodiff::softmax(t, forward(t, arena, m.gate, x));
   autodiff::Var y{};
   for (Index k = 0; k < m.cfg.experts; ++k) {
@@ -75,6 +79,10 @@ template <Scalar S, class X, class Y>
 void forward(const ParamArena<S>& arena, const Moe& m, const X& x, Y&& y, MoeWorkspace<S>& ws) {
   const Index batch = x.cols();
   WMLOCO_CHECK(batch <= ws.capacity, "MoE forward: batch ", batch, " > capacity ", ws.capacity);
+  if (m.cfg.experts == 1) {
+    forward(arena, m.experts.front(), x, y, ws.expert_work);
+    return;
+  }
   auto g = ws.gates.leftCols(batch);
   forward(arena, m.gate, x, g);
   // stable softmax per column

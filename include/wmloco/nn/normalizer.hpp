@@ -1,6 +1,7 @@
 #pragma once
 /// \file Running observation normaliser (rsl_rl's EmpiricalNormalization): per-feature running
-/// mean and variance merged batch by batch, x̂ = (x − μ) / (σ + eps).
+/// mean and variance merged batch by batch, x̂ = (x − μ) / (σ + eps), optionally clipped to
+/// ±clip (Gymnasium's NormalizeObservation + clip, as CleanRL's MuJoCo PPO uses it).
 
 #include <cmath>
 
@@ -15,6 +16,7 @@ struct Normalizer {
   VecX<S> var;       ///< [dim], population variance
   double count = 0;  ///< samples merged so far
   S eps = S(1e-2);   ///< added to σ (rsl_rl's default)
+  S clip = S(0);     ///< |x̂| ≤ clip when > 0
 
   explicit Normalizer(Index dim = 0, S eps_ = S(1e-2))
       : mean(VecX<S>::Zero(dim)), var(VecX<S>::Ones(dim)), eps(eps_) {}
@@ -36,13 +38,15 @@ struct Normalizer {
         rate * (batch_var.array() - var.array() + delta.array() * (batch_mean - mean).array());
   }
 
-  /// out = (x − μ) / (σ + eps), column by column. `out` may alias `x`.
+  /// out = (x − μ) / (σ + eps) (clipped to ±clip when clip > 0), column by column. `out` may
+  /// alias `x`.
   void apply(ConstMatRef<S> x, MatRef<S> out) const {
     WMLOCO_CHECK_SIZE(x.rows(), dim(), "normaliser apply: feature rows");
     // column by column: a colwise quotient by an expression would evaluate it into a heap
     // temporary, and apply runs on every control step of a deployed policy
     for (Index j = 0; j < x.cols(); ++j)
       out.col(j).array() = (x.col(j).array() - mean.array()) / (var.array().sqrt() + eps);
+    if (clip > 0) out = out.cwiseMax(-clip).cwiseMin(clip);
   }
 };
 

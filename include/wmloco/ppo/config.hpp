@@ -23,8 +23,14 @@ struct Config {
   double lr_min = 1e-5;              ///< floor of the adaptive schedule
   double lr_max = 1e-2;              ///< cap of the adaptive schedule
   double lr_factor = 1.5;            ///< multiplicative step of the adaptive schedule
+  /// CleanRL's anneal_lr: lr falls linearly from learning_rate to 0 over the run (exclusive
+  /// with schedule_adaptive)
+  bool anneal_learning_rate = false;
   double max_grad_norm = 1.0;        ///< global gradient-norm clip
   bool normalize_advantages = true;  ///< over the whole rollout, eps 1e-8
+  /// normalise per minibatch instead (CleanRL's norm_adv; rsl_rl's
+  /// normalize_advantage_per_mini_batch)
+  bool normalize_advantage_per_mini_batch = false;
 };
 
 /// Throws `wmloco::Error` naming the first field out of range.
@@ -44,6 +50,9 @@ inline void validate(const Config& c) {
   WMLOCO_REQUIRE(c.lr_min > 0 && c.lr_min <= c.lr_max, "ppo.lr_min must be in (0, lr_max], got ",
                  c.lr_min);
   WMLOCO_REQUIRE(c.lr_factor > 1, "ppo.lr_factor must be > 1, got ", c.lr_factor);
+  WMLOCO_REQUIRE(!(c.anneal_learning_rate && c.schedule_adaptive),
+                 "ppo.anneal_learning_rate and ppo.schedule_adaptive exclude each other: set one "
+                 "of them to false");
   WMLOCO_REQUIRE(c.max_grad_norm > 0, "ppo.max_grad_norm must be > 0, got ", c.max_grad_norm);
 }
 

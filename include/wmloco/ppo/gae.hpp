@@ -3,6 +3,7 @@
 /// rsl_rl's time-out bootstrapping and advantage normalisation.
 
 #include <cmath>
+#include <type_traits>
 
 #include <wmloco/core/check.hpp>
 #include <wmloco/core/eigen.hpp>
@@ -19,6 +20,17 @@ void bootstrap_time_outs(S gamma, MatArg<S> rewards, ConstMatArg<S> values,
   WMLOCO_CHECK(time_outs.rows() == rewards.rows() && time_outs.cols() == rewards.cols(),
                "time_outs shape");
   rewards.array() += gamma * values.array() * time_outs.array();
+}
+
+/// x ← (x − mean) / (std + 1e-8) over all its elements, std the unbiased estimate (torch.std).
+template <class M>
+void normalize(M&& x) {
+  const double count = static_cast<double>(x.size());
+  const double mean = x.template cast<double>().mean();
+  const double var =
+      count > 1 ? (x.template cast<double>().array() - mean).square().sum() / (count - 1) : 0.0;
+  using S = typename std::decay_t<M>::Scalar;
+  x.array() = (x.array() - static_cast<S>(mean)) / static_cast<S>(std::sqrt(var) + 1e-8);
 }
 
 /// GAE: δ_t = r_t + γ(1−d_t)V_{t+1} − V_t, A_t = δ_t + γλ(1−d_t)A_{t+1}, R_t = A_t + V_t.
@@ -49,16 +61,7 @@ void compute_gae(S gamma, S lam, bool normalize, ConstMatArg<S> rewards, ConstMa
     }
   }
   advantages = returns - values;
-  if (normalize) {
-    // torch.std: the unbiased estimate
-    const double count = static_cast<double>(advantages.size());
-    const double mean = advantages.template cast<double>().mean();
-    const double var =
-        count > 1 ? (advantages.template cast<double>().array() - mean).square().sum() / (count - 1)
-                  : 0.0;
-    advantages.array() =
-        (advantages.array() - static_cast<S>(mean)) / static_cast<S>(std::sqrt(var) + 1e-8);
-  }
+  if (normalize) ppo::normalize(advantages);
 }
 
 }  // namespace wmloco::ppo

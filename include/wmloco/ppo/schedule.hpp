@@ -2,6 +2,7 @@
 /// \file rsl_rl's KL-adaptive learning rate.
 
 #include <algorithm>
+#include <cstdint>
 
 #include <wmloco/ppo/config.hpp>
 
@@ -14,6 +15,14 @@ inline double adapt_learning_rate(const Config& cfg, double lr, double kl) {
   if (kl > 2.0 * cfg.desired_kl) return std::max(cfg.lr_min, lr / cfg.lr_factor);
   if (kl > 0.0 && kl < cfg.desired_kl / 2.0) return std::min(cfg.lr_max, lr * cfg.lr_factor);
   return lr;
+}
+
+/// CleanRL's linear annealing: the learning rate of iteration `iteration` (0-based) of
+/// `iterations`, lr₀·(1 − iteration / iterations); `learning_rate` itself when annealing is off.
+inline double annealed_learning_rate(const Config& cfg, std::int64_t iteration,
+                                     std::int64_t iterations) {
+  if (!cfg.anneal_learning_rate || iterations <= 0) return cfg.learning_rate;
+  return cfg.learning_rate * (1.0 - double(iteration) / double(iterations));
 }
 
 /// Mean over samples of KL(old ‖ new) between diagonal Gaussians (rsl_rl's formula).

@@ -46,23 +46,42 @@ struct Storage {
   auto action_block(Index t) { return block(actions, t, envs); }
 };
 
-/// Env indices of each minibatch for one epoch: a random permutation of [0, N) cut into
+/// Env indices of each minibatch for one epoch of a recurrent agent: a random permutation of [0, N) cut into
 /// `mini_batches` equal parts (N must divide evenly, as rsl_rl's recurrent generator needs).
+namespace detail {
+/// A random permutation of [0, n) cut into `parts` equal parts (Fisher–Yates).
+template <class Rng>
+std::vector<std::vector<Index>> shuffled_parts(Index n, Index parts, Rng& rng) {
+  std::vector<Index> perm(static_cast<std::size_t>(n));
+  for (Index i = 0; i < n; ++i) perm[static_cast<std::size_t>(i)] = i;
+  for (Index i = n - 1; i > 0; --i)
+    std::swap(perm[static_cast<std::size_t>(i)],
+              perm[static_cast<std::size_t>(rng.below(static_cast<std::uint64_t>(i + 1)))]);
+  const Index size = n / parts;
+  std::vector<std::vector<Index>> out(static_cast<std::size_t>(parts));
+  for (Index b = 0; b < parts; ++b)
+    out[static_cast<std::size_t>(b)].assign(perm.begin() + b * size, perm.begin() + (b + 1) * size);
+  return out;
+}
+}  // namespace detail
+
 template <class Rng>
 std::vector<std::vector<Index>> env_minibatches(Index envs, Index mini_batches, Rng& rng) {
   WMLOCO_REQUIRE(mini_batches >= 1 && envs % mini_batches == 0,
                  "ppo.mini_batches must divide the number of envs evenly: ", envs, " envs, ",
                  mini_batches, " minibatches");
-  std::vector<Index> perm(static_cast<std::size_t>(envs));
-  for (Index i = 0; i < envs; ++i) perm[static_cast<std::size_t>(i)] = i;
-  for (Index i = envs - 1; i > 0; --i)  // Fisher–Yates
-    std::swap(perm[static_cast<std::size_t>(i)],
-              perm[static_cast<std::size_t>(rng.below(static_cast<std::uint64_t>(i + 1)))]);
-  const Index size = envs / mini_batches;
-  std::vector<std::vector<Index>> out(static_cast<std::size_t>(mini_batches));
-  for (Index b = 0; b < mini_batches; ++b)
-    out[static_cast<std::size_t>(b)].assign(perm.begin() + b * size, perm.begin() + (b + 1) * size);
-  return out;
+  return detail::shuffled_parts(envs, mini_batches, rng);
+}
+
+/// Sample indices of each minibatch for one epoch of a feed-forward agent: a random permutation
+/// of the T·N samples [0, samples) cut into `mini_batches` equal parts (rsl_rl's and CleanRL's
+/// generators; the samples must divide evenly).
+template <class Rng>
+std::vector<std::vector<Index>> sample_minibatches(Index samples, Index mini_batches, Rng& rng) {
+  WMLOCO_REQUIRE(mini_batches >= 1 && samples % mini_batches == 0,
+                 "ppo.mini_batches must divide the samples per iteration (steps_per_env x envs) "
+                 "evenly: ", samples, " samples, ", mini_batches, " minibatches");
+  return detail::shuffled_parts(samples, mini_batches, rng);
 }
 
 }  // namespace wmloco::ppo

@@ -49,8 +49,8 @@ inline agent::Inputs agent_inputs(const env::ObservationSpec& s, const agent::In
   in.privileged = s.privileged;
   in.action = s.action;
   in.amp_state = s.amp_state;
-  in.depth.height = s.depth_height;
-  in.depth.width = s.depth_width;
+  in.depth.height = s.depth > 0 ? s.depth_height : 0;  // no image: no depth encoder
+  in.depth.width = s.depth > 0 ? s.depth_width : 0;
   return in;
 }
 
@@ -136,6 +136,9 @@ class Runner {
     std::vector<double> term_sum;
     const Index T = model_.cfg.ppo.steps_per_env, N = env_.num_envs();
     level_sum_ = 0;
+    if (model_.cfg.ppo.anneal_learning_rate)
+      trainer_.adam.lr =
+          ppo::annealed_learning_rate(model_.cfg.ppo, trainer_.iteration, cfg_.iterations);
     for (Index t = 0; t < T; ++t) {
       {
         const GemmThreads scope(cfg_.gemm_threads);
@@ -145,7 +148,7 @@ class Runner {
       env_.step(actions_, obs_, info);
       agent::record(model_, trainer_, rollout_, t, frame_, info.amp_transition, info.reward,
                     info.terminated, info.truncated);
-      account(info, rollout_.storage.rewards.row(t), log, term_sum);
+      account(info, trainer_.reward, log, term_sum);  // before any reward scaling
     }
     agent::compute_returns(model_, trainer_, rollout_, view());
     const auto t1 = clock::now();

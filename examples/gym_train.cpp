@@ -1,0 +1,345 @@
+// Trains the library's PPO agent on a control benchmark — Gymnasium's Pendulum-v1, or (built
+// with MuJoCo) a MuJoCo v4 task — with CleanRL's MuJoCo PPO configuration by default, through
+// the same agent, update and runner as the G1. Writes the resolved configuration, a CSV log, PNG
+// curves, the checkpoint and result.json (the return CleanRL reports: the mean of the last 10
+// finished training episodes; and the deterministic policy's return on fresh episodes).
+//
+//   gym_train [--task NAME] [--seed S] [--steps N] [--envs N] [--threads T] [--run-dir DIR]
+//             [--config FILE] [--set key=value ...] [--resume] [--smoke]
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include <wmloco/agent.hpp>
+#include <wmloco/core/json.hpp>
+#include <wmloco/train/plot.hpp>
+#include <wmloco/train/policy.hpp>
+#include <wmloco/train/runner.hpp>
+
+#include "common/agent_settings.hpp"
+#include "common/command_line.hpp"
+#include "gym/pendulum.hpp"
+#include "gym/task.hpp"
+#ifdef WMLOCO_HAVE_MUJOCO
+#include "gym/mujoco_tasks.hpp"
+#endif
+
+using namespace wmloco;
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_sigint(int) { g_stop = true; }
+
+constexpr const char* usage =
+    "gym_train: PPO on Pendulum-v1 or a Gymnasium MuJoCo v4 task (CleanRL's configuration)\n"
+    "  --task NAME  --seed S  --steps N (env steps)  --envs N  --threads T  --run-dir DIR\n"
+    "  --config FILE  --set key=value  --smoke\n"
+    "  --resume (continues DIR with its config.cfg; the command line overrides it)";
+
+struct GymRunConfig {
+  agent::Config agent{};
+  train::Config train{};
+  std::string task = "Hopper-v4";
+  std::string model_dir;  ///< the MuJoCo tasks' MJCF folder (empty: the repository's)
+  Index num_envs = 1;
+  int threads = 1;
+  std::int64_t steps = 1'000'000;  ///< env steps of the run (CleanRL's total_timesteps)
+  int eval_episodes = 10;          ///< deterministic-policy episodes at the end
+};
+
+/// CleanRL's ppo_continuous_action.py (its MuJoCo benchmark): separate 64 × 64 tanh actor and
+/// critic with orthogonal init, state-independent log-std, observation normalisation clipped at
+/// 10, rewards scaled by the discounted return's std and clipped at 10, lr 3e-4 annealed, 2048
+/// steps per update, 32 minibatches × 10 epochs, γ 0.99, λ 0.95, clip 0.2, no entropy bonus,
+/// clipped value loss at 0.5 · ½ (CleanRL's v_loss carries the ½), grad norm 0.5, Adam ε 1e-5.
+GymRunConfig cleanrl_config() {
+  GymRunConfig c;
+  auto& a = c.agent;
+  a.method = agent::Method::ppo;
+  a.proprio_embed = 0;
+  a.actor = {.in = 0, .out = 0, .experts = 1, .expert_hidden = {64, 64},
+             .activation = nn::Activation::tanh};
+  a.critic = {.in = 0, .out = 1, .experts = 1, .expert_hidden = {64, 64},
+              .activation = nn::Activation::tanh};
+  a.orthogonal_init = true;
+  a.init_action_std = 1.0;
+  a.observation_clip = 10;
+  a.normalize_rewards = true;
+  a.reward_clip = 10;
+  a.use_amp = false;
+  a.adam_eps = 1e-5;
+  auto& p = a.ppo;
+  p.steps_per_env = 2048;
+  p.learning_epochs = 10;
+  p.mini_batches = 32;
+  p.gamma = 0.99;
+  p.lam = 0.95;
+  p.clip_param = 0.2;
+  p.use_clipped_value_loss = true;
+  p.value_loss_coef = 0.25;
+  p.entropy_coef = 0;
+  p.learning_rate = 3e-4;
+  p.schedule_adaptive = false;
+  p.anneal_learning_rate = true;
+  p.max_grad_norm = 0.5;
+  p.normalize_advantages = true;
+  p.normalize_advantage_per_mini_batch = true;
+  c.train.return_window = 10;
+  c.train.run_dir = "runs/gym";
+  c.train.gemm_threads = 1;
+  return c;
+}
+
+train::Settings make_settings(GymRunConfig& c) {
+  train::Settings s;
+  examples::add_agent_settings(s, c.agent);
+  s.add("task", c.task, "Pendulum-v1 or a Gymnasium MuJoCo v4 id (Hopper-v4, ...)");
+  s.add("model_dir", c.model_dir, "folder of the MuJoCo tasks' MJCF files (empty: models/gymnasium)");
+  s.add("env.num_envs", c.num_envs, "N parallel envs");
+  s.add("env.threads", c.threads, "worker threads of the envs");
+  s.add("steps", c.steps, "env steps of the run (iterations = steps / (steps_per_env x envs))");
+  s.add("eval_episodes", c.eval_episodes, "deterministic-policy episodes at the end");
+  s.add("train.save_interval", c.train.save_interval, "checkpoint every K iterations");
+  s.add("train.run_dir", c.train.run_dir, "run directory (logs, curves, checkpoint)");
+  s.add("train.time_budget_s", c.train.time_budget_s, "stop after this wall time (0: none)");
+  s.add("train.return_window", c.train.return_window, "episodes in the running mean return");
+  s.add("train.gemm_threads", c.train.gemm_threads, "Eigen GEMM threads of the agent");
+  return s;
+}
+
+std::vector<std::string> task_ids() {
+  std::vector<std::string> ids{"Pendulum-v1"};
+#ifdef WMLOCO_HAVE_MUJOCO
+  for (const auto& id : gym::mujoco_task_ids()) ids.push_back(id);
+#endif
+  return ids;
+}
+
+/// `n` instances of the task `c.task`, of type `Task` (which `with_task_type` chose).
+template <class Task>
+std::vector<Task> make_tasks([[maybe_unused]] const GymRunConfig& c, Index n) {
+  std::vector<Task> tasks;
+  for (Index e = 0; e < n; ++e) {
+    if constexpr (std::is_same_v<Task, gym::Pendulum>) {
+      tasks.emplace_back();
+    } else {
+#ifdef WMLOCO_HAVE_MUJOCO
+      tasks.push_back(
+          gym::make_mujoco_task(c.task, c.model_dir.empty() ? gym::default_model_dir() : c.model_dir));
+#endif
+    }
+  }
+  return tasks;
+}
+
+/// Calls `f(std::type_identity<Task>{})` with the task type of `c.task`; an unknown task is an
+/// error that lists the valid ones.
+template <class F>
+int with_task_type(const GymRunConfig& c, F&& f) {
+  if (c.task == "Pendulum-v1") return f(std::type_identity<gym::Pendulum>{});
+#ifdef WMLOCO_HAVE_MUJOCO
+  const auto ids = gym::mujoco_task_ids();
+  if (std::find(ids.begin(), ids.end(), c.task) != ids.end())
+    return f(std::type_identity<gym::MujocoTask>{});
+#else
+  WMLOCO_REQUIRE(c.task.find("-v4") == std::string::npos, "task '", c.task,
+                 "': the MuJoCo tasks need a build with MuJoCo; install libmujoco-dev and "
+                 "reconfigure (this build has Pendulum-v1)");
+#endif
+  std::string valid;
+  for (const auto& id : task_ids()) valid += (valid.empty() ? "" : ", ") + id;
+  WMLOCO_REQUIRE(false, "unknown task '", c.task, "'; valid tasks: ", valid);
+  return 2;
+}
+
+void write_curves(const std::string& dir, const std::vector<train::IterationLog>& logs) {
+  std::vector<double> steps;
+  std::map<std::string, std::vector<double>> series;
+  for (const auto& l : logs) {
+    steps.push_back(double(l.env_steps));
+    series["mean_return"].push_back(l.mean_return);
+    series["mean_episode_length"].push_back(l.mean_episode_length);
+    series["loss_value"].push_back(l.update.value);
+    series["loss_surrogate"].push_back(l.update.surrogate);
+    series["kl"].push_back(l.update.kl);
+    series["learning_rate"].push_back(l.update.learning_rate);
+    series["action_std"].push_back(l.update.action_std);
+  }
+  std::filesystem::create_directories(dir + "/curves");
+  for (const auto& [name, y] : series)
+    core::write_png(dir + "/curves/" + name + ".png",
+                    train::line_chart(name + " over env steps", steps, y));
+}
+
+/// Mean undiscounted return of the deterministic policy over `episodes` fresh episodes.
+template <class Env>
+double evaluate_policy(const agent::Model<float>& model, Env& env, int episodes) {
+  const Index n = env.num_envs();
+  train::AgentPolicy<float> policy(model, n);
+  env::Observations<float> obs;
+  env::StepInfo<float> info;
+  MatX<float> actions;
+  env.reset_all(obs);
+  std::vector<double> ret(static_cast<std::size_t>(n), 0.0);
+  double sum = 0;
+  int done = 0;
+  while (done < episodes) {
+    policy.act(obs, actions);
+    env.step(actions, obs, info);
+    std::vector<Index> ended;
+    for (Index e = 0; e < n; ++e) {
+      const auto k = static_cast<std::size_t>(e);
+      ret[k] += info.reward(e);
+      if (!(info.terminated[k] || info.truncated[k])) continue;
+      if (done < episodes) sum += ret[k];
+      ++done;
+      ret[k] = 0;
+      ended.push_back(e);
+    }
+    policy.reset(ended);
+  }
+  return sum / episodes;
+}
+
+double peak_rss_gb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_maxrss) / (1024.0 * 1024.0);
+}
+
+template <class Task>
+int train_task(GymRunConfig& c, const train::Settings& s, const std::string& command, bool smoke,
+               bool resume) {
+  const std::string dir = c.train.run_dir;
+  if (resume)
+    WMLOCO_REQUIRE(std::filesystem::exists(dir + "/checkpoint/state.json"),
+                   "--resume: no checkpoint in '", dir, "/checkpoint'");
+  else
+    WMLOCO_REQUIRE(!std::filesystem::exists(dir), "run directory '", dir,
+                   "' exists: pass --resume to continue it, or choose another --run-dir");
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream f(dir + (resume ? "/config.resumed.cfg" : "/config.cfg"));
+    f << "# resolved configuration of this run (load with --config)\n" << s.dump();
+  }
+  Eigen::setNbThreads(1);
+  const std::int64_t per_iteration = c.agent.ppo.steps_per_env * c.num_envs;
+  c.train.iterations = std::max<std::int64_t>(1, c.steps / per_iteration);
+  gym::VecEnv<Task> env(make_tasks<Task>(c, c.num_envs), c.agent.seed, c.threads);
+  train::Runner runner(c.train, c.agent, env, amp::MotionLibrary{});
+  if (resume) runner.load(dir + "/checkpoint");
+  std::signal(SIGINT, on_sigint);
+  std::ofstream csv(dir + "/log.csv", resume ? std::ios::app : std::ios::trunc);
+  std::vector<train::IterationLog> logs;
+  std::cout << "wmloco gym_train: " << c.task << ", seed " << c.agent.seed << ", " << c.num_envs
+            << " envs x " << c.agent.ppo.steps_per_env << " steps, " << c.train.iterations
+            << " iterations (" << c.train.iterations * per_iteration << " env steps), run "
+            << "directory " << dir << "\n";
+  const auto start = std::chrono::steady_clock::now();
+  double collection_s = 0, learning_s = 0;
+  runner.run(
+      [&](const train::IterationLog& l) {
+        if (logs.empty() && !resume) csv << train::csv_header(l.term_names);
+        csv << train::csv_row(l) << std::flush;
+        logs.push_back(l);
+        collection_s += l.collection_s;
+        learning_s += l.learning_s;
+        if (l.iteration % 10 == 0 || l.iteration == c.train.iterations)
+          std::printf("it %lld/%lld  steps %lld  return %.1f  length %.0f  kl %.4f  std %.3f  "
+                      "%.0f steps/s  ETA %s\n",
+                      static_cast<long long>(l.iteration),
+                      static_cast<long long>(l.total_iterations),
+                      static_cast<long long>(l.env_steps), l.mean_return, l.mean_episode_length,
+                      l.update.kl, l.update.action_std,
+                      double(per_iteration) / (l.collection_s + l.learning_s),
+                      train::format_duration(l.eta_s).c_str());
+        std::fflush(stdout);
+      },
+      &g_stop);
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  write_curves(dir, logs);
+  if (g_stop) std::cout << "interrupted: checkpoint written\n";
+
+  // the deterministic policy on fresh episodes of other seeds
+  gym::VecEnv<Task> eval_env(make_tasks<Task>(c, c.num_envs), c.agent.seed + 1'000'003,
+                             c.threads);
+  const int episodes = smoke ? 1 : c.eval_episodes;
+  const double deterministic = evaluate_policy(runner.model(), eval_env, episodes);
+
+  const auto& last = logs.empty() ? train::IterationLog{} : logs.back();
+  auto j = core::Json::object();
+  j.set("task", c.task);
+  j.set("seed", static_cast<long long>(c.agent.seed));
+  j.set("env_steps", static_cast<long long>(last.env_steps));
+  j.set("final_return", last.mean_return);
+  j.set("return_window", static_cast<long long>(c.train.return_window));
+  j.set("deterministic_return", deterministic);
+  j.set("deterministic_episodes", static_cast<long long>(episodes));
+  j.set("wall_s", wall_s);
+  j.set("collection_s", collection_s);
+  j.set("learning_s", learning_s);
+  j.set("threads", static_cast<long long>(c.threads));
+  j.set("peak_rss_gb", peak_rss_gb());
+  j.set("command", command);
+  core::write_file_atomic(dir + "/result.json", j.dump(2) + "\n");
+  std::printf("%s seed %llu: return %.1f (mean of the last %zu training episodes) at %lld env "
+              "steps, deterministic policy %.1f over %d episodes; %.1f s (collection %.1f s, "
+              "learning %.1f s), peak RSS %.2f GB\n",
+              c.task.c_str(), static_cast<unsigned long long>(c.agent.seed), last.mean_return,
+              c.train.return_window, static_cast<long long>(last.env_steps), deterministic,
+              episodes, wall_s, collection_s, learning_s, peak_rss_gb());
+  std::cout << "run directory: " << dir << "\n  config.cfg  log.csv  curves/*.png  result.json\n"
+            << "  checkpoint/  resume with: gym_train --run-dir " << dir << " --resume\n";
+  if (smoke) std::filesystem::remove_all(dir);
+  return 0;
+}
+
+int run(int argc, char** argv) {
+  auto c = cleanrl_config();
+  auto s = make_settings(c);
+  if (examples::on_command_line(argc, argv, "--resume")) examples::load_run_config(argc, argv, s);
+  std::vector<std::string> switches;
+  const bool go = examples::parse_command_line(argc, argv, s,
+                                               {{"--task", "task"},
+                                                {"--seed", "seed"},
+                                                {"--steps", "steps"},
+                                                {"--envs", "env.num_envs"},
+                                                {"--threads", "env.threads"},
+                                                {"--run-dir", "train.run_dir"}},
+                                               switches, {"--resume", "--smoke"}, usage);
+  if (!go) return 0;
+  const bool smoke = examples::has(switches, "--smoke"),
+             resume = examples::has(switches, "--resume");
+  if (smoke) {
+    for (const char* kv : {"steps=512", "ppo.steps_per_env=128", "ppo.mini_batches=4",
+                           "ppo.learning_epochs=2", "env.num_envs=2", "eval_episodes=1"})
+      s.apply(kv);
+    c.train.run_dir = examples::fresh_smoke_dir("gym_train_" + c.task);
+  }
+  WMLOCO_REQUIRE(c.num_envs >= 1, "env.num_envs must be >= 1, got ", c.num_envs);
+  WMLOCO_REQUIRE(c.threads >= 1, "env.threads must be >= 1, got ", c.threads);
+  WMLOCO_REQUIRE(c.steps >= 1, "steps must be >= 1, got ", c.steps);
+  WMLOCO_REQUIRE(c.eval_episodes >= 1, "eval_episodes must be >= 1, got ", c.eval_episodes);
+  std::string command;
+  for (int i = 0; i < argc; ++i) command += (i ? " " : "") + std::string(argv[i]);
+  return with_task_type(c, [&]<class Task>(std::type_identity<Task>) {
+    return train_task<Task>(c, s, command, smoke, resume);
+  });
+}
+
+}  // namespace
+
+int main(int argc, char** argv) { return examples::guarded_main("gym_train", argc, argv, run); }
