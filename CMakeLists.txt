@@ -9,7 +9,7 @@ option(WMLOCO_BUILD_TESTS "Build the Catch2 test suite" ${PROJECT_IS_TOP_LEVEL})
 option(WMLOCO_BUILD_EXAMPLES "Build the example programs" ${PROJECT_IS_TOP_LEVEL})
 option(WMLOCO_BUILD_BENCHMARKS "Build the microbenchmarks (never run by ctest)" OFF)
 option(WMLOCO_SANITIZE "Build tests and examples with AddressSanitizer + UBSan" OFF)
-option(WMLOCO_NATIVE "Compile benchmarks with -march=native" ON)
+option(WMLOCO_NATIVE "Compile benchmarks and example programs with -march=native" ON)
 option(WMLOCO_WERROR "Treat warnings as errors in our own targets" OFF)
 
 # dependencies of the headers: found here at the top level, since imported targets are

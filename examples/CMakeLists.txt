@@ -13,6 +13,9 @@ endfunction()
 function(wmloco_add_example name)
   add_executable(${name} ${name}.cpp ${ARGN})
   target_link_libraries(${name} PRIVATE wmloco_dev)
+  if(WMLOCO_NATIVE)  # the programs that train and deploy run where they are built
+    target_compile_options(${name} PRIVATE -march=native)
+  endif()
   wmloco_add_smoke_test(${name} ${name})
 endfunction()
 

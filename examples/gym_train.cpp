@@ -29,6 +29,7 @@
 
 #include "common/agent_settings.hpp"
 #include "common/command_line.hpp"
+#include "gym/cleanrl.hpp"
 #include "gym/pendulum.hpp"
 #include "gym/task.hpp"
 #ifdef WMLOCO_HAVE_MUJOCO
@@ -59,43 +60,10 @@ struct GymRunConfig {
   int eval_episodes = 10;          ///< deterministic-policy episodes at the end
 };
 
-/// CleanRL's ppo_continuous_action.py (its MuJoCo benchmark): separate 64 × 64 tanh actor and
-/// critic with orthogonal init, state-independent log-std, observation normalisation clipped at
-/// 10, rewards scaled by the discounted return's std and clipped at 10, lr 3e-4 annealed, 2048
-/// steps per update, 32 minibatches × 10 epochs, γ 0.99, λ 0.95, clip 0.2, no entropy bonus,
-/// clipped value loss at 0.5 · ½ (CleanRL's v_loss carries the ½), grad norm 0.5, Adam ε 1e-5.
-GymRunConfig cleanrl_config() {
+/// CleanRL's configuration (gym/cleanrl.hpp), its running mean over 10 episodes.
+GymRunConfig default_config() {
   GymRunConfig c;
-  auto& a = c.agent;
-  a.method = agent::Method::ppo;
-  a.proprio_embed = 0;
-  a.actor = {.in = 0, .out = 0, .experts = 1, .expert_hidden = {64, 64},
-             .activation = nn::Activation::tanh};
-  a.critic = {.in = 0, .out = 1, .experts = 1, .expert_hidden = {64, 64},
-              .activation = nn::Activation::tanh};
-  a.orthogonal_init = true;
-  a.init_action_std = 1.0;
-  a.observation_clip = 10;
-  a.normalize_rewards = true;
-  a.reward_clip = 10;
-  a.use_amp = false;
-  a.adam_eps = 1e-5;
-  auto& p = a.ppo;
-  p.steps_per_env = 2048;
-  p.learning_epochs = 10;
-  p.mini_batches = 32;
-  p.gamma = 0.99;
-  p.lam = 0.95;
-  p.clip_param = 0.2;
-  p.use_clipped_value_loss = true;
-  p.value_loss_coef = 0.25;
-  p.entropy_coef = 0;
-  p.learning_rate = 3e-4;
-  p.schedule_adaptive = false;
-  p.anneal_learning_rate = true;
-  p.max_grad_norm = 0.5;
-  p.normalize_advantages = true;
-  p.normalize_advantage_per_mini_batch = true;
+  c.agent = gym::cleanrl_ppo();
   c.train.return_window = 10;
   c.train.run_dir = "runs/gym";
   c.train.gemm_threads = 1;
@@ -130,18 +98,13 @@ std::vector<std::string> task_ids() {
 /// `n` instances of the task `c.task`, of type `Task` (which `with_task_type` chose).
 template <class Task>
 std::vector<Task> make_tasks([[maybe_unused]] const GymRunConfig& c, Index n) {
-  std::vector<Task> tasks;
-  for (Index e = 0; e < n; ++e) {
-    if constexpr (std::is_same_v<Task, gym::Pendulum>) {
-      tasks.emplace_back();
-    } else {
 #ifdef WMLOCO_HAVE_MUJOCO
-      tasks.push_back(
-          gym::make_mujoco_task(c.task, c.model_dir.empty() ? gym::default_model_dir() : c.model_dir));
+  if constexpr (std::is_same_v<Task, gym::MujocoTask>)
+    return gym::make_mujoco_tasks(c.task, n,
+                                  c.model_dir.empty() ? gym::default_model_dir() : c.model_dir);
+  else
 #endif
-    }
-  }
-  return tasks;
+    return std::vector<Task>(static_cast<std::size_t>(n));
 }
 
 /// Calls `f(std::type_identity<Task>{})` with the task type of `c.task`; an unknown task is an
@@ -308,7 +271,7 @@ int train_task(GymRunConfig& c, const train::Settings& s, const std::string& com
 }
 
 int run(int argc, char** argv) {
-  auto c = cleanrl_config();
+  auto c = default_config();
   auto s = make_settings(c);
   if (examples::on_command_line(argc, argv, "--resume")) examples::load_run_config(argc, argv, s);
   std::vector<std::string> switches;

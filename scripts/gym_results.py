@@ -1,0 +1,74 @@
+#!/usr/bin/env python3
+"""The Gymnasium benchmark's records (docs/results/gym/results.json, one per run).
+
+  gym_results.py add RESULTS RUN/result.json   append (or replace) the run's record
+  gym_results.py table RESULTS                 Markdown table against CleanRL's published returns,
+                                               and one benchmark JSON line per task
+"""
+import json
+import statistics
+import sys
+from pathlib import Path
+
+# CleanRL ppo_continuous_action, openrlbenchmark tag pr-424: mean ± std over seeds at 1 M steps
+CLEANRL = {
+    "HalfCheetah-v4": (1442.6, 46.0),
+    "Walker2d-v4": (2288.0, 572.0),
+    "Hopper-v4": (2383.0, 272.0),
+    "Humanoid-v4": (716.0, 49.0),
+    "InvertedPendulum-v4": (963.0, 22.0),
+}
+
+
+def load(path):
+    p = Path(path)
+    return json.loads(p.read_text()) if p.exists() else []
+
+
+def add(path, run):
+    records = load(path)
+    record = json.loads(Path(run).read_text())
+    records = [r for r in records if (r["task"], r["seed"]) != (record["task"], record["seed"])]
+    records.append(record)
+    records.sort(key=lambda r: (r["task"], r["seed"]))
+    tmp = Path(path + ".tmp")
+    tmp.write_text(json.dumps(records, indent=1) + "\n")
+    tmp.replace(path)
+
+
+def table(path):
+    records = load(path)
+    tasks = sorted({r["task"] for r in records}, key=lambda t: (t not in CLEANRL, t))
+    print("| task | seeds | ours: return at 1 M steps (mean ± std) | deterministic policy | "
+          "CleanRL pr-424 | ours / CleanRL | wall time per run |")
+    print("|---|---|---|---|---|---|---|")
+    lines = []
+    for task in tasks:
+        rs = [r for r in records if r["task"] == task]
+        ret = [r["final_return"] for r in rs]
+        det = [r["deterministic_return"] for r in rs]
+        wall = [r["wall_s"] for r in rs]
+        mean = statistics.mean(ret)
+        std = statistics.stdev(ret) if len(ret) > 1 else 0.0
+        ref = CLEANRL.get(task)
+        ref_text = f"{ref[0]:.1f} ± {ref[1]:.1f}" if ref else "—"
+        ratio = f"{mean / ref[0]:.2f}" if ref else "—"
+        print(f"| {task} | {len(rs)} | {mean:.1f} ± {std:.1f} | {statistics.mean(det):.1f} | "
+              f"{ref_text} | {ratio} | {statistics.median(wall) / 60:.1f} min |")
+        if ref:
+            lines.append(json.dumps({"name": f"gym/{task}/return_1M", "unit": "return",
+                                     "ours": round(mean, 1), "anchor_name": "cleanrl_pr424",
+                                     "anchor": ref[0], "ratio": round(mean / ref[0], 3),
+                                     "seeds": len(rs)}))
+    print()
+    for line in lines:
+        print(line)
+
+
+if __name__ == "__main__":
+    if len(sys.argv) == 4 and sys.argv[1] == "add":
+        add(sys.argv[2], sys.argv[3])
+    elif len(sys.argv) == 3 and sys.argv[1] == "table":
+        table(sys.argv[2])
+    else:
+        sys.exit(__doc__)
