@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -58,6 +59,10 @@ struct GymRunConfig {
   int threads = 1;
   std::int64_t steps = 1'000'000;  ///< env steps of the run (CleanRL's total_timesteps)
   int eval_episodes = 10;          ///< deterministic-policy episodes at the end
+  /// a return to time: result.json records the wall time and env steps at which the running
+  /// mean return first reached it ("": none)
+  std::string target_return;
+  bool stop_at_target = false;  ///< end the run there (a time-to-threshold measurement)
 };
 
 /// CleanRL's configuration (gym/cleanrl.hpp), its running mean over 10 episodes.
@@ -79,6 +84,9 @@ train::Settings make_settings(GymRunConfig& c) {
   s.add("env.threads", c.threads, "worker threads of the envs");
   s.add("steps", c.steps, "env steps of the run (iterations = steps / (steps_per_env x envs))");
   s.add("eval_episodes", c.eval_episodes, "deterministic-policy episodes at the end");
+  s.add("target_return", c.target_return,
+        "record when the running mean return first reaches this (empty: none)");
+  s.add("stop_at_target", c.stop_at_target, "end the run when target_return is reached");
   s.add("train.save_interval", c.train.save_interval, "checkpoint every K iterations");
   s.add("train.run_dir", c.train.run_dir, "run directory (logs, curves, checkpoint)");
   s.add("train.time_budget_s", c.train.time_budget_s, "stop after this wall time (0: none)");
@@ -176,6 +184,19 @@ double evaluate_policy(const agent::Model<float>& model, Env& env, int episodes)
   return sum / episodes;
 }
 
+double target_value(const std::string& text) {
+  std::size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  WMLOCO_REQUIRE(used == text.size() && std::isfinite(v), "setting 'target_return': '", text,
+                 "' is not a number");
+  return v;
+}
+
 double peak_rss_gb() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
@@ -212,6 +233,10 @@ int train_task(GymRunConfig& c, const train::Settings& s, const std::string& com
             << "directory " << dir << "\n";
   const auto start = std::chrono::steady_clock::now();
   double collection_s = 0, learning_s = 0;
+  const bool has_target = !c.target_return.empty();
+  const double target = has_target ? target_value(c.target_return) : 0.0;
+  double target_s = -1;
+  std::int64_t target_steps = -1;
   runner.run(
       [&](const train::IterationLog& l) {
         if (logs.empty() && !resume) csv << train::csv_header(l.term_names);
@@ -219,6 +244,13 @@ int train_task(GymRunConfig& c, const train::Settings& s, const std::string& com
         logs.push_back(l);
         collection_s += l.collection_s;
         learning_s += l.learning_s;
+        if (has_target && target_s < 0 && l.episodes > 0 && l.mean_return >= target) {
+          target_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+          target_steps = l.env_steps;
+          std::printf("target return %.1f reached at %lld env steps, %.3f s\n", target,
+                      static_cast<long long>(target_steps), target_s);
+          if (c.stop_at_target) g_stop = true;
+        }
         if (l.iteration % 10 == 0 || l.iteration == c.train.iterations)
           std::printf("it %lld/%lld  steps %lld  return %.1f  length %.0f  kl %.4f  std %.3f  "
                       "%.0f steps/s  ETA %s\n",
@@ -234,7 +266,7 @@ int train_task(GymRunConfig& c, const train::Settings& s, const std::string& com
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   write_curves(dir, logs);
-  if (g_stop) std::cout << "interrupted: checkpoint written\n";
+  if (g_stop && target_s < 0) std::cout << "interrupted: checkpoint written\n";
 
   // the deterministic policy on fresh episodes of other seeds
   gym::VecEnv<Task> eval_env(make_tasks<Task>(c, c.num_envs), c.agent.seed + 1'000'003,
@@ -256,6 +288,11 @@ int train_task(GymRunConfig& c, const train::Settings& s, const std::string& com
   j.set("learning_s", learning_s);
   j.set("threads", static_cast<long long>(c.threads));
   j.set("peak_rss_gb", peak_rss_gb());
+  if (has_target) {
+    j.set("target_return", target);
+    j.set("target_wall_s", target_s);  // −1: not reached
+    j.set("target_env_steps", static_cast<long long>(target_steps));
+  }
   j.set("command", command);
   core::write_file_atomic(dir + "/result.json", j.dump(2) + "\n");
   std::printf("%s seed %llu: return %.1f (mean of the last %zu training episodes) at %lld env "
