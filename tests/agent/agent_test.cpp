@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -468,4 +469,108 @@ TEST_CASE("interval 5 needs a world-model step in every rollout", "[agent][error
   auto ppo = slower(5, 4);
   ppo.method = agent::Method::ppo;
   CHECK_NOTHROW(agent::make_model<float>(ppo));
+}
+
+namespace {
+
+// CleanRL's shape: no shared encoder, no depth, no command, one 16-unit tanh expert per head
+agent::Config separate_networks() {
+  agent::Config c;
+  c.method = agent::Method::ppo;
+  c.inputs.proprio = c.inputs.proprio_frame = 5;
+  c.inputs.action = 2;
+  c.inputs.command = 0;
+  c.inputs.depth.height = c.inputs.depth.width = 0;
+  c.proprio_embed = 0;
+  c.actor = {.in = 0, .out = 0, .experts = 1, .expert_hidden = {16},
+             .activation = nn::Activation::tanh};
+  c.critic = {.in = 0, .out = 1, .experts = 1, .expert_hidden = {16},
+              .activation = nn::Activation::tanh};
+  c.orthogonal_init = true;
+  c.use_amp = false;
+  c.ppo.steps_per_env = 6;
+  c.ppo.mini_batches = 3;
+  c.ppo.learning_epochs = 2;
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("separate networks: the actor and critic read the normalised observation itself",
+          "[agent][separate]") {
+  const auto c = separate_networks();
+  auto m = agent::make_model<float>(c);
+  for (const auto& t : nn::tensor_views(m.arena)) {  // nothing but the two heads and the std
+    INFO(t.name);
+    CHECK((t.name.rfind("actor.", 0) == 0 || t.name.rfind("critic.", 0) == 0 ||
+           t.name.rfind("action.", 0) == 0));
+  }
+  CHECK(m.cfg.actor.in == 5);
+  CHECK(m.cfg.critic.in == 5);
+  CHECK(m.arena.value(m.actor.experts[0].linears[0].b).isZero());  // orthogonal init
+  const Index n = 4;
+  core::Rng rng(2);
+  MatX<float> proprio(5, n), empty(0, n), mean(2, n), value(1, n);
+  rng.fill_normal(proprio);
+  m.proprio_normalizer.update(proprio);
+  auto s = agent::make_actor_state(m, n);
+  auto ws = agent::make_act_workspace(m, n);
+  auto v = [](const MatX<float>& x) { return ConstMatMap<float>(x.data(), x.rows(), x.cols()); };
+  agent::policy_step(m, s, {v(proprio), v(empty), v(empty), v(empty)}, empty, true, mean, value,
+                     ws);
+  // independently: tanh MLPs on (x − μ) / (σ + 0.01)
+  MatX<float> x(5, n);
+  m.proprio_normalizer.apply(proprio, x);
+  auto expert = [&](const nn::Mlp& e) {
+    const MatX<float> h =
+        ((m.arena.value(e.linears[0].w) * x).colwise() + VecX<float>(m.arena.value(e.linears[0].b)))
+            .array()
+            .tanh()
+            .matrix();
+    return MatX<float>(
+        (m.arena.value(e.linears[1].w) * h).colwise() + VecX<float>(m.arena.value(e.linears[1].b)));
+  };
+  CHECK(mean.isApprox(expert(m.actor.experts[0]), 1e-5f));
+  CHECK(value.isApprox(expert(m.critic.experts[0]), 1e-5f));
+}
+
+TEST_CASE("reward normalisation divides by the running std of the discounted return",
+          "[agent][separate]") {
+  auto c = separate_networks();
+  c.normalize_rewards = true;
+  c.reward_clip = 3;
+  auto m = agent::make_model<float>(c);
+  const Index n = 1;
+  auto tr = agent::make_trainer(m, n);
+  auto r = agent::make_rollout(m, n);
+  core::Rng rng(4);
+  MatX<float> proprio(5, n), empty(0, n), actions(2, n);
+  auto v = [](const MatX<float>& x) { return ConstMatMap<float>(x.data(), x.rows(), x.cols()); };
+  const std::vector<float> rewards{1.0f, 2.0f, -0.5f, 4.0f, 0.25f, 100.0f};
+  // Gymnasium's NormalizeReward, computed here in double: G ← γG + r, σ² = var of every G seen
+  std::vector<double> seen;
+  double g = 0;
+  for (Index t = 0; t < 6; ++t) {
+    rng.fill_normal(proprio);
+    agent::act(m, tr, r, t, {v(proprio), v(empty), v(empty), v(empty)}, actions);
+    const std::vector<std::uint8_t> done{std::uint8_t(t == 2)}, none{0};
+    agent::record(m, tr, r, t, proprio, empty, MatX<float>::Constant(1, 1, rewards[t]), done, none);
+    g = 0.99 * g + rewards[t];
+    seen.push_back(g);
+    double mean = 0, var = 0;
+    for (double x : seen) mean += x / double(seen.size());
+    for (double x : seen) var += (x - mean) * (x - mean) / double(seen.size());
+    const double expected = std::clamp(rewards[t] / std::sqrt(var + 1e-8), -3.0, 3.0);
+    INFO("step " << t);
+    CHECK(r.storage.rewards(t, 0) == Approx(expected).epsilon(1e-4));
+    CHECK(tr.reward(0) == rewards[t]);  // what the runner logs: unscaled
+    if (t == 2) g = 0;  // the return restarts with the episode
+  }
+  CHECK(r.storage.rewards(5, 0) == 3.0f);  // clipped
+  // an update runs on sample minibatches (6 samples in 3)
+  agent::compute_returns(m, tr, r, {v(proprio), v(empty), v(empty), v(empty)});
+  const auto before = m.arena.values();
+  const auto stats = agent::update(m, tr, r, nullptr, 0.02);
+  CHECK(std::isfinite(stats.value));
+  CHECK(m.arena.values() != before);
 }

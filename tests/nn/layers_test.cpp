@@ -267,3 +267,31 @@ TEST_CASE("inference forwards give the tape's numbers", "[nn][inference]") {
   CHECK(close(t.value(y_moe), o_moe));
   CHECK(close(t.value(y_lp), o_lp));
 }
+
+TEST_CASE("a one-expert mixture is its MLP: no gate, the same numbers", "[nn][moe]") {
+  core::Rng rng(8);
+  nn::ParamArena<double> a;
+  const auto moe = nn::make_moe(a, "moe", {.in = 5, .out = 2, .experts = 1, .expert_hidden = {7}}, rng);
+  CHECK_FALSE(a.find("moe.gate.w").valid());
+  MatX<double> x(5, 3), y(2, 3), y_mlp(2, 3);
+  rng.fill_normal(x);
+  auto ws = nn::make_workspace<double>(moe, 3);
+  nn::forward(a, moe, x, y, ws);
+  auto mws = nn::make_workspace<double>(moe.experts.front(), 3);
+  nn::forward(a, moe.experts.front(), x, y_mlp, mws);
+  CHECK(y == y_mlp);
+  autodiff::Tape<double> t;
+  CHECK(t.value(nn::forward(t, a, moe, t.constant(x))) == y_mlp);
+}
+
+TEST_CASE("orthogonal MLP init: orthonormal layers times their gains, zero biases", "[nn][init]") {
+  core::Rng rng(9);
+  nn::ParamArena<double> a;
+  const auto m = nn::make_mlp(a, "m", {.in = 11, .hidden = {64, 64}, .out = 3}, rng);
+  nn::init_orthogonal(a, m, std::sqrt(2.0), 0.01, rng);
+  const MatX<double> w0 = a.value(m.linears[0].w);  // 64 × 11: orthonormal columns
+  CHECK((w0.transpose() * w0).isApprox(2.0 * MatX<double>::Identity(11, 11), 1e-12));
+  const MatX<double> w2 = a.value(m.linears[2].w);  // 3 × 64: orthonormal rows
+  CHECK((w2 * w2.transpose()).isApprox(1e-4 * MatX<double>::Identity(3, 3), 1e-12));
+  for (const auto& l : m.linears) CHECK(a.value(l.b).isZero());
+}

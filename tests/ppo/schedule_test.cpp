@@ -72,3 +72,51 @@ TEST_CASE("env minibatches partition the envs and need an even split", "[ppo][st
   CHECK(s.observation_block(1, 3).cols() == 8);
   CHECK(s.rewards.rows() == 24);
 }
+
+TEST_CASE("sample minibatches partition every sample of the rollout", "[ppo][storage]") {
+  core::Rng rng(5);
+  const auto batches = ppo::sample_minibatches(2048, 32, rng);
+  REQUIRE(batches.size() == 32);
+  std::set<Index> seen;
+  for (const auto& b : batches) {
+    CHECK(b.size() == 64);
+    seen.insert(b.begin(), b.end());
+  }
+  CHECK(seen.size() == 2048);
+  CHECK(*seen.rbegin() == 2047);
+  // shuffled, not in order
+  bool ordered = true;
+  for (std::size_t i = 1; i < batches.front().size(); ++i)
+    ordered = ordered && batches.front()[i] == batches.front()[i - 1] + 1;
+  CHECK_FALSE(ordered);
+  CHECK_THROWS_AS(ppo::sample_minibatches(100, 32, rng), Error);
+}
+
+TEST_CASE("the annealed learning rate falls linearly from lr to 0 over the run", "[ppo][schedule]") {
+  ppo::Config c;
+  c.learning_rate = 3e-4;
+  CHECK(ppo::annealed_learning_rate(c, 7, 10) == 3e-4);  // off: the learning rate itself
+  c.anneal_learning_rate = true;
+  c.schedule_adaptive = false;
+  CHECK(ppo::annealed_learning_rate(c, 0, 488) == 3e-4);  // CleanRL: frac 1 on the first
+  CHECK(ppo::annealed_learning_rate(c, 244, 488) == Approx(1.5e-4));
+  CHECK(ppo::annealed_learning_rate(c, 487, 488) == Approx(3e-4 / 488));
+  ppo::validate(c);
+  c.schedule_adaptive = true;
+  CHECK_THROWS_WITH(ppo::validate(c), Catch::Contains("exclude each other"));
+}
+
+TEST_CASE("the normaliser clips the normalised value when asked", "[ppo][normalizer]") {
+  nn::Normalizer<double> norm(1);
+  MatX<double> x(1, 4);
+  x << -1, 1, -1, 1;  // mean 0, σ 1
+  norm.update(x);
+  MatX<double> big(1, 2), out(1, 2);
+  big << 50, -3;
+  norm.apply(big, out);
+  CHECK(out(0, 0) == Approx(50 / 1.01));
+  norm.clip = 10;
+  norm.apply(big, out);
+  CHECK(out(0, 0) == 10);
+  CHECK(out(0, 1) == Approx(-3 / 1.01));
+}
