@@ -28,6 +28,17 @@ def load(path):
 def add(path, run):
     records = load(path)
     record = json.loads(Path(run).read_text())
+    # the loop's time from the run's log, which a resumed run appends to: wall_s and its split
+    # cover the last process only
+    log = Path(run).parent / "log.csv"
+    if log.exists():
+        rows = log.read_text().splitlines()
+        header = rows[0].split(",")
+        c, l = header.index("collection_s"), header.index("learning_s")
+        values = [row.split(",") for row in rows[1:] if row]
+        record["train_collection_s"] = sum(float(v[c]) for v in values)
+        record["train_learning_s"] = sum(float(v[l]) for v in values)
+        record["train_s"] = record["train_collection_s"] + record["train_learning_s"]
     records = [r for r in records if (r["task"], r["seed"]) != (record["task"], record["seed"])]
     records.append(record)
     records.sort(key=lambda r: (r["task"], r["seed"]))
@@ -40,21 +51,23 @@ def table(path):
     records = load(path)
     tasks = sorted({r["task"] for r in records}, key=lambda t: (t not in CLEANRL, t))
     print("| task | seeds | ours: return at 1 M steps (mean ± std) | deterministic policy | "
-          "CleanRL pr-424 | ours / CleanRL | wall time per run |")
-    print("|---|---|---|---|---|---|---|")
+          "CleanRL pr-424 | ours / CleanRL | training time per run (median) | collection share |")
+    print("|---|---|---|---|---|---|---|---|")
     lines = []
     for task in tasks:
         rs = [r for r in records if r["task"] == task]
         ret = [r["final_return"] for r in rs]
         det = [r["deterministic_return"] for r in rs]
-        wall = [r["wall_s"] for r in rs]
+        wall = [r.get("train_s", r["wall_s"]) for r in rs]
+        sim = statistics.mean(r.get("train_collection_s", r["collection_s"]) / w
+                              for r, w in zip(rs, wall))
         mean = statistics.mean(ret)
         std = statistics.stdev(ret) if len(ret) > 1 else 0.0
         ref = CLEANRL.get(task)
         ref_text = f"{ref[0]:.1f} ± {ref[1]:.1f}" if ref else "—"
         ratio = f"{mean / ref[0]:.2f}" if ref else "—"
         print(f"| {task} | {len(rs)} | {mean:.1f} ± {std:.1f} | {statistics.mean(det):.1f} | "
-              f"{ref_text} | {ratio} | {statistics.median(wall) / 60:.1f} min |")
+              f"{ref_text} | {ratio} | {statistics.median(wall) / 60:.1f} min | {100 * sim:.0f} % |")
         if ref:
             lines.append(json.dumps({"name": f"gym/{task}/return_1M", "unit": "return",
                                      "ours": round(mean, 1), "anchor_name": "cleanrl_pr424",
