@@ -72,6 +72,8 @@ inline void add_agent_settings(train::Settings& s, agent::Config& a) {
         "CleanRL's layer_init for actor and critic (orthogonal, gains sqrt 2 / 0.01 / 1)");
   s.add("agent.normalize_proprio", a.normalize_proprio, "running normaliser on the observation");
   s.add("agent.observation_clip", a.observation_clip, "clip the normalised observation (0: none)");
+  s.add("agent.gymnasium_normalizer", a.gymnasium_normalizer,
+        "normalise by sqrt(var + 1e-8) as Gymnasium does, not by std + 0.01 as rsl_rl does");
   s.add("agent.normalize_rewards", a.normalize_rewards,
         "scale rewards by the running std of the discounted return");
   s.add("agent.reward_clip", a.reward_clip, "clip of the scaled reward");

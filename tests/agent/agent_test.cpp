@@ -566,7 +566,7 @@ TEST_CASE("reward normalisation divides by the running std of the discounted ret
     CHECK(tr.reward(0) == rewards[t]);  // what the runner logs: unscaled
     if (t == 2) g = 0;  // the return restarts with the episode
   }
-  CHECK(r.storage.rewards(5, 0) == 3.0f);  // clipped
+  CHECK(r.storage.rewards(0, 0) == 3.0f);  // one return seen: σ = 0, the scaled reward clipped
   // an update runs on sample minibatches (6 samples in 3)
   agent::compute_returns(m, tr, r, {v(proprio), v(empty), v(empty), v(empty)});
   const auto before = m.arena.values();

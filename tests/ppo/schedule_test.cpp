@@ -1,3 +1,4 @@
+#include <cmath>
 #include <set>
 
 #include <catch2/catch.hpp>
@@ -119,4 +120,17 @@ TEST_CASE("the normaliser clips the normalised value when asked", "[ppo][normali
   norm.apply(big, out);
   CHECK(out(0, 0) == 10);
   CHECK(out(0, 1) == Approx(-3 / 1.01));
+  // Gymnasium's form: a feature of tiny variance keeps unit scale
+  nn::Normalizer<double> gym(1);
+  gym.eps = 0;
+  gym.variance_eps = 1e-8;
+  MatX<double> small(1, 2);
+  small << -1e-3, 1e-3;  // σ 1e-3
+  gym.update(small);
+  gym.apply(small, out);
+  CHECK(out(0, 1) == Approx(1e-3 / std::sqrt(1e-6 + 1e-8)));
+  norm = nn::Normalizer<double>(1);
+  norm.update(small);
+  norm.apply(small, out);
+  CHECK(out(0, 1) == Approx(1e-3 / 0.011));  // rsl_rl's: shrunk towards 0
 }

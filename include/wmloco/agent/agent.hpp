@@ -79,6 +79,10 @@ Model<S> make_model(const Config& config) {
                                          nn::GaussianConfig{c.inputs.action, c.init_action_std});
   m.proprio_normalizer = nn::Normalizer<S>(c.inputs.proprio);
   m.proprio_normalizer.clip = static_cast<S>(c.observation_clip);
+  if (c.gymnasium_normalizer) {
+    m.proprio_normalizer.eps = 0;
+    m.proprio_normalizer.variance_eps = S(1e-8);
+  }
   if (c.use_amp) m.discriminator = amp::make_discriminator(c.amp, m.amp_arena, "amp", rng);
   return m;
 }

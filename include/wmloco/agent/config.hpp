@@ -56,6 +56,9 @@ struct Config {
   bool orthogonal_init = false;
   bool normalize_proprio = true;  ///< running normaliser on the proprio history (rsl_rl's)
   double observation_clip = 0;    ///< clip the normalised proprio to ±this (0: none; CleanRL 10)
+  /// the proprio normaliser's x̂ = (x − μ) / (σ + 0.01) (rsl_rl, false) or (x − μ) / √(σ² + 1e-8)
+  /// (Gymnasium's NormalizeObservation, true), which keeps features of tiny variance at unit scale
+  bool gymnasium_normalizer = false;
   /// scale rewards by the running std of the discounted return (Gymnasium's NormalizeReward, as
   /// CleanRL's MuJoCo PPO), then clip to ±reward_clip
   bool normalize_rewards = false;

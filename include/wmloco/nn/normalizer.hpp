@@ -1,7 +1,8 @@
 #pragma once
-/// \file Running observation normaliser (rsl_rl's EmpiricalNormalization): per-feature running
-/// mean and variance merged batch by batch, x̂ = (x − μ) / (σ + eps), optionally clipped to
-/// ±clip (Gymnasium's NormalizeObservation + clip, as CleanRL's MuJoCo PPO uses it).
+/// \file Running observation normaliser: per-feature running mean and variance merged batch by
+/// batch, x̂ = (x − μ) / (√(σ² + variance_eps) + eps), optionally clipped to ±clip. rsl_rl's
+/// EmpiricalNormalization is eps = 0.01, variance_eps = 0; Gymnasium's NormalizeObservation (with
+/// CleanRL's clip at 10) is eps = 0, variance_eps = 1e-8.
 
 #include <cmath>
 
@@ -16,6 +17,7 @@ struct Normalizer {
   VecX<S> var;       ///< [dim], population variance
   double count = 0;  ///< samples merged so far
   S eps = S(1e-2);   ///< added to σ (rsl_rl's default)
+  S variance_eps = S(0);  ///< added to σ² under the root (Gymnasium: 1e-8)
   S clip = S(0);     ///< |x̂| ≤ clip when > 0
 
   explicit Normalizer(Index dim = 0, S eps_ = S(1e-2))
@@ -38,14 +40,15 @@ struct Normalizer {
         rate * (batch_var.array() - var.array() + delta.array() * (batch_mean - mean).array());
   }
 
-  /// out = (x − μ) / (σ + eps) (clipped to ±clip when clip > 0), column by column. `out` may
-  /// alias `x`.
+  /// out = (x − μ) / (√(σ² + variance_eps) + eps) (clipped to ±clip when clip > 0), column by
+  /// column. `out` may alias `x`.
   void apply(ConstMatRef<S> x, MatRef<S> out) const {
     WMLOCO_CHECK_SIZE(x.rows(), dim(), "normaliser apply: feature rows");
     // column by column: a colwise quotient by an expression would evaluate it into a heap
     // temporary, and apply runs on every control step of a deployed policy
     for (Index j = 0; j < x.cols(); ++j)
-      out.col(j).array() = (x.col(j).array() - mean.array()) / (var.array().sqrt() + eps);
+      out.col(j).array() =
+          (x.col(j).array() - mean.array()) / ((var.array() + variance_eps).sqrt() + eps);
     if (clip > 0) out = out.cwiseMax(-clip).cwiseMin(clip);
   }
 };
