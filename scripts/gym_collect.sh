@@ -19,6 +19,8 @@ if [[ -x $compare ]]; then
   for task in "${!seeds_of[@]}"; do
     labels=$(echo "${seeds_of[$task]}" | tr ',' '\n' | sed 's|.*-\([0-9]*\)/$|seed \1|' | paste -sd,)
     "$compare" --runs "${seeds_of[$task]}" --labels "$labels" --out "$out/figures/$task" > /dev/null
+    # the locomotion charts (terrain level, world model, AMP) say nothing here
+    rm -f "$out/figures/$task"/{mean_terrain_level,wm_total,wm_depth,amp_total}.png
   done
 else
   echo "gym_collect: no $compare, figures skipped"
