@@ -17,7 +17,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <map>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -30,6 +29,7 @@
 
 #include "common/agent_settings.hpp"
 #include "common/command_line.hpp"
+#include "common/run_dir.hpp"
 #include "gym/cleanrl.hpp"
 #include "gym/pendulum.hpp"
 #include "gym/task.hpp"
@@ -135,24 +135,15 @@ int with_task_type(const GymRunConfig& c, F&& f) {
   return 2;
 }
 
-void write_curves(const std::string& dir, const std::vector<train::IterationLog>& logs) {
-  std::vector<double> steps;
-  std::map<std::string, std::vector<double>> series;
-  for (const auto& l : logs) {
-    steps.push_back(double(l.env_steps));
-    series["mean_return"].push_back(l.mean_return);
-    series["mean_episode_length"].push_back(l.mean_episode_length);
-    series["loss_value"].push_back(l.update.value);
-    series["loss_surrogate"].push_back(l.update.surrogate);
-    series["kl"].push_back(l.update.kl);
-    series["learning_rate"].push_back(l.update.learning_rate);
-    series["action_std"].push_back(l.update.action_std);
-  }
-  std::filesystem::create_directories(dir + "/curves");
-  for (const auto& [name, y] : series)
-    core::write_png(dir + "/curves/" + name + ".png",
-                    train::line_chart(name + " over env steps", steps, y));
-}
+const std::vector<examples::Curve> curves = {
+    {"mean_return", [](const train::IterationLog& l) { return l.mean_return; }},
+    {"mean_episode_length", [](const train::IterationLog& l) { return l.mean_episode_length; }},
+    {"loss_value", [](const train::IterationLog& l) { return l.update.value; }},
+    {"loss_surrogate", [](const train::IterationLog& l) { return l.update.surrogate; }},
+    {"kl", [](const train::IterationLog& l) { return l.update.kl; }},
+    {"learning_rate", [](const train::IterationLog& l) { return l.update.learning_rate; }},
+    {"action_std", [](const train::IterationLog& l) { return l.update.action_std; }},
+};
 
 /// Mean undiscounted return of the deterministic policy over `episodes` fresh episodes.
 template <class Env>
@@ -207,17 +198,7 @@ template <class Task>
 int train_task(GymRunConfig& c, const train::Settings& s, const std::string& command, bool smoke,
                bool resume) {
   const std::string dir = c.train.run_dir;
-  if (resume)
-    WMLOCO_REQUIRE(std::filesystem::exists(dir + "/checkpoint/state.json"),
-                   "--resume: no checkpoint in '", dir, "/checkpoint'");
-  else
-    WMLOCO_REQUIRE(!std::filesystem::exists(dir), "run directory '", dir,
-                   "' exists: pass --resume to continue it, or choose another --run-dir");
-  std::filesystem::create_directories(dir);
-  {
-    std::ofstream f(dir + (resume ? "/config.resumed.cfg" : "/config.cfg"));
-    f << "# resolved configuration of this run (load with --config)\n" << s.dump();
-  }
+  examples::open_run_dir(dir, resume, s);
   Eigen::setNbThreads(1);
   const std::int64_t per_iteration = c.agent.ppo.steps_per_env * c.num_envs;
   c.train.iterations = std::max<std::int64_t>(1, c.steps / per_iteration);
@@ -265,7 +246,7 @@ int train_task(GymRunConfig& c, const train::Settings& s, const std::string& com
       &g_stop);
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  write_curves(dir, logs);
+  examples::write_curves(dir, logs, curves, true);
   if (g_stop && target_s < 0) std::cout << "interrupted: checkpoint written\n";
 
   // the deterministic policy on fresh episodes of other seeds

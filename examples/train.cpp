@@ -13,9 +13,9 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <map>
 #include <unistd.h>
 
+#include "common/run_dir.hpp"
 #include "common/setup.hpp"
 
 using namespace wmloco;
@@ -34,44 +34,26 @@ constexpr const char* usage =
     "  --resume (continues DIR with its config.cfg; the command line overrides it)";
 
 // the curves the README promises, from the logged history
-void write_curves(const std::string& dir, const std::vector<train::IterationLog>& logs) {
-  std::vector<double> it;
-  std::map<std::string, std::vector<double>> series;
-  for (const auto& l : logs) {
-    it.push_back(double(l.iteration));
-    series["mean_return"].push_back(l.mean_return);
-    series["mean_episode_length"].push_back(l.mean_episode_length);
-    series["mean_terrain_level"].push_back(l.mean_terrain_level);
-    series["loss_surrogate"].push_back(l.update.surrogate);
-    series["loss_value"].push_back(l.update.value);
-    series["entropy"].push_back(l.update.entropy);
-    series["wm_proprio_mse"].push_back(l.update.wm_proprio);
-    series["wm_depth_mse"].push_back(l.update.wm_depth);
-    series["wm_reward_mse"].push_back(l.update.wm_reward);
-    series["wm_kl"].push_back(l.update.wm_kl);
-    series["amp_loss"].push_back(l.update.amp_total);
-  }
-  std::filesystem::create_directories(dir + "/curves");
-  for (const auto& [name, y] : series)
-    core::write_png(dir + "/curves/" + name + ".png", train::line_chart(name, it, y));
-}
+const std::vector<examples::Curve> curves = {
+    {"mean_return", [](const train::IterationLog& l) { return l.mean_return; }},
+    {"mean_episode_length", [](const train::IterationLog& l) { return l.mean_episode_length; }},
+    {"mean_terrain_level", [](const train::IterationLog& l) { return l.mean_terrain_level; }},
+    {"loss_surrogate", [](const train::IterationLog& l) { return l.update.surrogate; }},
+    {"loss_value", [](const train::IterationLog& l) { return l.update.value; }},
+    {"entropy", [](const train::IterationLog& l) { return l.update.entropy; }},
+    {"wm_proprio_mse", [](const train::IterationLog& l) { return l.update.wm_proprio; }},
+    {"wm_depth_mse", [](const train::IterationLog& l) { return l.update.wm_depth; }},
+    {"wm_reward_mse", [](const train::IterationLog& l) { return l.update.wm_reward; }},
+    {"wm_kl", [](const train::IterationLog& l) { return l.update.wm_kl; }},
+    {"amp_loss", [](const train::IterationLog& l) { return l.update.amp_total; }},
+};
 
 // one code path for every simulator: the run directory, training, the Easy-tier evaluation
 template <class Sim>
 int train_and_evaluate(const examples::RunConfig& c, const train::Settings& s, bool smoke,
                        bool resume, bool evaluate) {
   const std::string dir = c.train.run_dir;
-  if (resume)
-    WMLOCO_REQUIRE(std::filesystem::exists(dir + "/checkpoint/state.json"),
-                   "--resume: no checkpoint in '", dir, "/checkpoint'");
-  else
-    WMLOCO_REQUIRE(!std::filesystem::exists(dir), "run directory '", dir,
-                   "' exists: pass --resume to continue it, or choose another --run-dir");
-  std::filesystem::create_directories(dir);
-  {
-    std::ofstream f(dir + (resume ? "/config.resumed.cfg" : "/config.cfg"));
-    f << "# resolved configuration of this run (load with --config)\n" << s.dump();
-  }
+  examples::open_run_dir(dir, resume, s);
 
   // GEMMs outside the agent on one thread: OpenMP workers would compete with the env's pool;
   // the runner gives the agent's own GEMMs train.gemm_threads (0: as many as the env)
@@ -107,7 +89,7 @@ int train_and_evaluate(const examples::RunConfig& c, const train::Settings& s, b
         std::fflush(stdout);
       },
       &g_stop);
-  write_curves(dir, logs);
+  examples::write_curves(dir, logs, curves, false);
   if (g_stop) std::cout << "interrupted: checkpoint written\n";
 
   if (evaluate) {

@@ -1,0 +1,49 @@
+#pragma once
+// What the training programs (train, gym_train) do with a run directory: open it (a new one, or
+// an existing one with --resume) with the resolved configuration, and draw the learning curves
+// of the logged iterations.
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <wmloco/core/image.hpp>
+#include <wmloco/train/log.hpp>
+#include <wmloco/train/plot.hpp>
+#include <wmloco/train/settings.hpp>
+
+namespace wmloco::examples {
+
+/// Refuses an existing `dir` without `resume` and a `dir` without a checkpoint with it, then
+/// writes the resolved settings into it (config.cfg; config.resumed.cfg when resuming).
+inline void open_run_dir(const std::string& dir, bool resume, const train::Settings& s) {
+  if (resume)
+    WMLOCO_REQUIRE(std::filesystem::exists(dir + "/checkpoint/state.json"),
+                   "--resume: no checkpoint in '", dir, "/checkpoint'");
+  else
+    WMLOCO_REQUIRE(!std::filesystem::exists(dir), "run directory '", dir,
+                   "' exists: pass --resume to continue it, or choose another --run-dir");
+  std::filesystem::create_directories(dir);
+  std::ofstream f(dir + (resume ? "/config.resumed.cfg" : "/config.cfg"));
+  f << "# resolved configuration of this run (load with --config)\n" << s.dump();
+}
+
+/// A curve: its file name and what it reads from an iteration's log.
+using Curve = std::pair<const char*, double (*)(const train::IterationLog&)>;
+
+/// dir/curves/<name>.png for each curve, over env steps (or iterations).
+inline void write_curves(const std::string& dir, const std::vector<train::IterationLog>& logs,
+                         const std::vector<Curve>& curves, bool over_env_steps) {
+  std::vector<double> x;
+  for (const auto& l : logs) x.push_back(double(over_env_steps ? l.env_steps : l.iteration));
+  std::filesystem::create_directories(dir + "/curves");
+  for (const auto& [name, get] : curves) {
+    std::vector<double> y;
+    for (const auto& l : logs) y.push_back(get(l));
+    const std::string title = std::string(name) + (over_env_steps ? " over env steps" : "");
+    core::write_png(dir + "/curves/" + name + ".png", train::line_chart(title, x, y));
+  }
+}
+
+}  // namespace wmloco::examples
