@@ -8,7 +8,9 @@
 
 #include <wmloco/nn.hpp>
 
-#if defined(__GLIBC__)
+// Not under AddressSanitizer: it owns malloc, and calls it while it initialises, before this
+// file's counter is reachable (the binary would crash before main).
+#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
 
 namespace {
 std::atomic<long> allocations{0};
@@ -97,4 +99,4 @@ TEST_CASE("a training step stops allocating once the tape has grown", "[nn][infe
   CHECK(counts[1] <= 4);  // one per GEMM with packed panels above the stack limit
 }
 
-#endif  // __GLIBC__
+#endif  // __GLIBC__ && !__SANITIZE_ADDRESS__
