@@ -4,7 +4,7 @@
 // into DIR/eval/ and prints them beside the paper's numbers. Runs on the run's simulator
 // (backend), or the one --backend names.
 //
-//   evaluate --run-dir DIR [--terrain stairs|gap|stones|all] [--tier easy|medium|hard|all]
+//   evaluate --run-dir DIR [--terrain stairs|gap|stones|all|flat] [--tier easy|medium|hard|all]
 //            [--episodes 50] [--envs N] [--backend reference|mujoco] [--config FILE]
 //            [--set key=value ...] [--smoke]
 #include <algorithm>
@@ -22,7 +22,7 @@ namespace {
 
 constexpr const char* usage =
     "evaluate: the paper's evaluation protocol on a trained run's checkpoint\n"
-    "  --run-dir DIR  --terrain stairs|gap|stones|all  --tier easy|medium|hard|all\n"
+    "  --run-dir DIR  --terrain stairs|gap|stones|all|flat  --tier easy|medium|hard|all\n"
     "  --episodes N (>= 50)  --envs N  --backend reference|mujoco (mujoco: when built with it)\n"
     "  --config FILE  --set key=value  --smoke";
 
@@ -94,8 +94,10 @@ int run(int argc, char** argv) {
   std::string terrain_choice = "run", tier_choice = "all";
   int episodes = 50;
   Index envs = 0;
-  examples::add_choice(s, "eval.terrain", {"run", "stairs", "gap", "stones", "all"}, terrain_choice,
-                       "terrain classes to evaluate; run: the run's training terrain (mixed: all)");
+  examples::add_choice(s, "eval.terrain", {"run", "stairs", "gap", "stones", "all", "flat"},
+                       terrain_choice,
+                       "terrain classes to evaluate; run: the run's training terrain (mixed: all; "
+                       "flat: the flat-ground protocol)");
   examples::add_choice(s, "eval.tier", {"easy", "medium", "hard", "all"}, tier_choice,
                        "tiers to evaluate");
   s.add("eval.episodes", episodes, "episodes kept per (terrain, tier); the paper: >= 50");
@@ -145,6 +147,31 @@ int run(int argc, char** argv) {
 
   WMLOCO_REQUIRE(smoke || std::filesystem::exists(checkpoint + "/state.json"), "no checkpoint in '",
                  checkpoint, "' (train writes it every train.save_interval iterations)");
+  if ((terrain_choice == "run" && c.terrain == "flat") || terrain_choice == "flat") {
+    eval::ProtocolConfig flat = eval::flat_protocol();
+    flat.episodes = protocol.episodes;
+    flat.smoke = protocol.smoke;
+    if (smoke) flat.time_limit_s = protocol.time_limit_s;
+    const Index n = envs > 0 ? envs : std::min<Index>(c.env.num_envs, flat.episodes);
+    const auto summary = examples::with_backend(c, [&]<class Sim>(std::type_identity<Sim>) {
+      env::Config one = env::flat_evaluation_config(c.env, c.env.seed);
+      one.num_envs = 1;  // only for the observation sizes
+      examples::Rig<Sim> probe(c, one);
+      if (smoke) examples::save_fresh_checkpoint(c, probe.task.spec(), checkpoint);
+      auto model = examples::run_model(c, probe.task.spec(), checkpoint);
+      std::cout << "evaluate: " << agent::name_of(c.agent.method) << " from " << checkpoint
+                << " on " << c.backend << ", the flat protocol: " << flat.episodes
+                << " episodes of " << flat.time_limit_s << " s\n";
+      return examples::evaluate_flat<Sim>(c, model, flat, n);
+    });
+    const std::string out = dir + "/eval";
+    std::filesystem::create_directories(out);
+    const auto md = eval::flat_table_markdown(summary, "flat, " + c.backend);
+    write(out + "/flat_" + c.backend + ".md", md);
+    std::cout << "\n" << md << "\nwritten: " << out << "/flat_" << c.backend << ".md\n";
+    if (smoke) std::filesystem::remove_all(dir);
+    return 0;
+  }
   const auto cells = examples::with_backend(c, [&]<class Sim>(std::type_identity<Sim>) {
     return evaluate_cells<Sim>(c, protocol, classes, tiers, envs, checkpoint, smoke);
   });

@@ -4,7 +4,7 @@
 // learning curves, the checkpoint and the evaluation tables; --resume continues a run with its
 // saved configuration.
 //
-//   train [--method wmloco|ppo] [--terrain stairs|gap|stones|mixed] [--envs N] [--threads T]
+//   train [--method wmloco|ppo] [--terrain stairs|gap|stones|mixed|flat] [--envs N] [--threads T]
 //         [--iterations K] [--seed S] [--run-dir DIR] [--time-budget SECONDS]
 //         [--backend reference|mujoco] [--config FILE] [--set key=value ...] [--resume]
 //         [--no-eval] [--smoke]
@@ -27,10 +27,11 @@ extern "C" void on_sigint(int) { g_stop = true; }
 
 constexpr const char* usage =
     "train: WM-LOCO / PPO training, then the Easy-tier evaluation on the same simulator\n"
-    "  --method wmloco|ppo  --terrain stairs|gap|stones|mixed  --envs N  --threads T\n"
+    "  --method wmloco|ppo  --terrain stairs|gap|stones|mixed|flat  --envs N  --threads T\n"
     "  --iterations K  --seed S  --run-dir DIR  --time-budget SECONDS\n"
     "  --backend reference|mujoco (mujoco: when built with MuJoCo)\n"
-    "  --config FILE  --set key=value  --no-eval  --smoke\n"
+    "  --config FILE|NAME (NAME: examples/configs/NAME.cfg, e.g. flat)  --set key=value\n"
+    "  --no-eval  --smoke\n"
     "  --resume (continues DIR with its config.cfg; the command line overrides it)";
 
 // the curves the README promises, from the logged history
@@ -92,7 +93,20 @@ int train_and_evaluate(const examples::RunConfig& c, const train::Settings& s, b
   examples::write_curves(dir, logs, curves, false);
   if (g_stop) std::cout << "interrupted: checkpoint written\n";
 
-  if (evaluate) {
+  if (evaluate && c.terrain == "flat") {
+    eval::ProtocolConfig protocol = eval::flat_protocol();
+    protocol.smoke = smoke;
+    protocol.episodes = smoke ? 2 : 50;
+    if (smoke) protocol.time_limit_s = 1.0;
+    std::cout << "evaluating on flat ground (" << protocol.episodes << " episodes of "
+              << protocol.time_limit_s << " s, commands forward 0.3-1.0 m/s, lateral +-0.3, "
+              << "yaw +-0.5, no pushes, no randomisation)...\n";
+    const auto flat = examples::evaluate_flat<Sim>(
+        c, runner.model(), protocol, std::min<Index>(c.env.num_envs, protocol.episodes));
+    const auto table = eval::flat_table_markdown(flat, "flat, " + c.backend);
+    std::ofstream(dir + "/eval_flat.md") << table;
+    std::cout << table << "\n";
+  } else if (evaluate) {
     const auto cls = examples::eval_class(c.terrain);
     env::Config e =
         env::evaluation_config(terrain::Tier::easy, examples::env_class(cls), c.env, c.env.seed);
@@ -117,7 +131,9 @@ int train_and_evaluate(const examples::RunConfig& c, const train::Settings& s, b
   std::cout << "run directory: " << dir << "\n  config.cfg      resolved configuration\n"
             << "  log.csv         one row per iteration\n  curves/*.png    learning curves\n"
             << "  checkpoint/     resume with: train --run-dir " << dir << " --resume\n"
-            << "  eval_easy.md    the Easy-tier evaluation (.csv and _episodes.csv beside it)\n";
+            << (c.terrain == "flat"
+                    ? "  eval_flat.md    the flat-ground evaluation\n"
+                    : "  eval_easy.md    the Easy-tier evaluation (.csv and _episodes.csv beside it)\n");
   if (smoke) std::filesystem::remove_all(dir);
   return 0;
 }

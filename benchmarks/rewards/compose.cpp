@@ -60,6 +60,8 @@ rewards::StepInputs<S> make_inputs(core::Rng& rng) {
   in.foot_projected_gravity = u(6, -0.1f, 0.1f);
   in.foot_support_ratio = u(2, 0, 1);
   in.foot_pos = u(6, -0.3f, 0.3f);
+  in.foot_height = u(2, 0, 0.2f);
+  in.base_height = u(1, 0.6f, 0.9f);
   in.boundary_points = u(1, 0, 3).array().floor().matrix();
   in.riser_points = u(1, 0, 3).array().floor().matrix();
   // each foot overlaps one tread and one stone, as a real foot does

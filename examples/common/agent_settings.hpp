@@ -34,6 +34,8 @@ inline void add_agent_settings(train::Settings& s, agent::Config& a) {
   s.add("seed", a.seed, "seed of the agent, the trainer and (via env.seed) the envs");
   s.add("agent.world_model_coef", a.world_model_coef, "weight of L_WM in the joint objective");
   s.add("agent.detach_features", a.detach_features, "stop PPO gradients into the RSSM (WMP)");
+  s.add("agent.value_trains_encoders", a.value_trains_encoders,
+        "the value loss trains the shared encoders (the paper); false: the critic alone");
   s.add("agent.proprio_embed", a.proprio_embed, "proprio embedding size");
   s.add("agent.init_action_std", a.init_action_std, "initial action noise std");
   s.add("agent.use_amp", a.use_amp, "adversarial motion prior on");

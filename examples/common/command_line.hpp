@@ -14,6 +14,23 @@
 
 namespace wmloco::examples {
 
+/// The file of a --config argument: a path as given, or the name of a configuration shipped in
+/// examples/configs/ (`--config flat` is examples/configs/flat.cfg).
+inline std::string config_file(const std::string& arg) {
+  namespace fs = std::filesystem;
+  if (fs::exists(arg)) return arg;
+  const fs::path shipped = fs::path(WMLOCO_SOURCE_DIR) / "examples" / "configs";
+  const fs::path named = shipped / (arg + ".cfg");
+  if (arg.find('/') == std::string::npos && fs::exists(named)) return named.string();
+  std::string names;
+  if (fs::is_directory(shipped))
+    for (const auto& f : fs::directory_iterator(shipped))
+      if (f.path().extension() == ".cfg") names += " " + f.path().stem().string();
+  WMLOCO_REQUIRE(false, "--config ", arg, ": no such file, and not a shipped configuration; "
+                 "shipped:", names.empty() ? " (none)" : names);
+  return {};
+}
+
 /// The command line shared by the examples: --config FILE, --set key=value, --help, and the
 /// program's own flags (name → setting key) and switches, applied in order. An unknown option
 /// is an error that lists the valid ones. Returns false for --help.
@@ -33,7 +50,7 @@ inline bool parse_command_line(int argc, char** argv, train::Settings& s,
       return false;
     }
     if (arg == "--config") {
-      s.load_file(value());
+      s.load_file(config_file(value()));
       continue;
     }
     if (arg == "--set") {

@@ -25,7 +25,7 @@ struct RunConfig {
   ::wmloco::agent::Config agent{};
   ::wmloco::env::Config env{};
   ::wmloco::train::Config train{};
-  std::string terrain = "stairs";  ///< stairs | gap | stones | mixed
+  std::string terrain = "stairs";  ///< stairs | gap | stones | mixed | flat
   std::string backend = "reference";
   std::string model = std::string(WMLOCO_SOURCE_DIR) + "/models/unitree_g1/g1_12dof.xml";
   std::string motion =
@@ -47,8 +47,9 @@ inline RunConfig default_config() {
 inline train::Settings make_settings(RunConfig& c) {
   train::Settings s;
   add_agent_settings(s, c.agent);
-  add_choice(s, "terrain", {"stairs", "gap", "stones", "mixed"}, c.terrain,
-             "training terrain: a flat column and the class's column (mixed: all classes)");
+  add_choice(s, "terrain", {"stairs", "gap", "stones", "mixed", "flat"}, c.terrain,
+             "training terrain: a flat column and the class's column (mixed: all classes; "
+             "flat: flat ground only, the flat reward schedule)");
   add_choice(s, "backend", {"reference", "mujoco"}, c.backend,
              "the simulator (mujoco: in programs built with MuJoCo)");
   s.add("model", c.model, "the G1 12-DoF MJCF file");
@@ -65,10 +66,30 @@ inline train::Settings make_settings(RunConfig& c) {
   s.add("env.command.vx_lo", e.command.vx_lo, "forward command range low [m/s]");
   s.add("env.command.vx_hi", e.command.vx_hi, "forward command range high [m/s]");
   s.add("env.command.standing_share", e.command.standing_share, "share of standing commands");
+  s.add("env.command.vy_lo", e.command.vy_lo, "lateral command range low [m/s]");
+  s.add("env.command.vy_hi", e.command.vy_hi, "lateral command range high [m/s]");
+  s.add("env.command.yaw_lo", e.command.yaw_lo, "yaw-rate command range low [rad/s]");
+  s.add("env.command.yaw_hi", e.command.yaw_hi, "yaw-rate command range high [rad/s]");
+  s.add("env.command.heading_command", e.command.heading_command,
+        "yaw rate steers towards the goal heading (false: yaw rate drawn from its range)");
+  s.add("env.command.resampling_time", e.command.resampling_time, "s between command draws");
+  s.add("env.obs.gait_phase", e.obs.gait_phase, "sin/cos of the gait clock in the proprio frame");
+  s.add("env.blind", e.blind, "no depth camera (no rendering, no depth encoder)");
+  s.add("env.only_positive_rewards", e.only_positive_rewards,
+        "clip each step's reward total at 0 (legged_gym only_positive_rewards)");
+  s.add("env.termination.goal_line", e.termination.goal_line,
+        "end an episode when the base crosses the tile's goal line");
+  s.add("env.init_pose_scale_lo", e.robot.init_pose_scale_lo,
+        "reset pose q0 scaled by U(lo, hi) (legged_gym 0.5-1.5; 1-1: exactly q0)");
+  s.add("env.init_pose_scale_hi", e.robot.init_pose_scale_hi, "see env.init_pose_scale_lo");
   s.add("env.randomization.friction", e.randomization.friction, "friction randomisation");
   s.add("env.randomization.added_mass", e.randomization.added_mass, "added base mass");
   s.add("env.randomization.push", e.randomization.push, "random pushes");
   s.add("env.terrain.rows", e.terrain.world.levels.num_rows, "curriculum levels (grid rows)");
+  s.add("env.terrain.tile_size_x", e.terrain.world.tile.size_x, "tile length along travel [m]");
+  s.add("env.terrain.tile_size_y", e.terrain.world.tile.size_y, "tile width [m]");
+  s.add("env.terrain.spawn_margin", e.terrain.world.tile.spawn_margin,
+        "spawn this far from a tile's edges and obstacle [m]");
   s.add("train.iterations", c.train.iterations, "iterations of the run");
   s.add("train.save_interval", c.train.save_interval, "checkpoint every K iterations");
   s.add("train.run_dir", c.train.run_dir, "run directory (logs, curves, checkpoint)");
@@ -99,7 +120,8 @@ inline void resolve_terrain(RunConfig& c) {
   if (c.terrain == "stones") cols = {TerrainClass::flat, TerrainClass::stones};
   if (c.terrain == "mixed")
     cols = {TerrainClass::flat, TerrainClass::stairs, TerrainClass::gap, TerrainClass::stones};
-  c.env.schedule = c.terrain == "stones" ? "stones" : "stairs";
+  if (c.terrain == "flat") cols = {TerrainClass::flat};
+  c.env.schedule = c.terrain == "flat" ? "flat" : c.terrain == "stones" ? "stones" : "stairs";
   auto& cur = c.env.terrain.curriculum;
   cur.num_levels = c.env.terrain.world.levels.num_rows;
   cur.max_init_level = std::min(cur.max_init_level, cur.num_levels - 1);
@@ -211,6 +233,19 @@ inline void save_fresh_checkpoint(const RunConfig& c, const env::ObservationSpec
   auto model = run_model(c, spec, "");
   auto trainer = agent::make_trainer(model, c.env.num_envs);
   agent::save_checkpoint(checkpoint, model, trainer);
+}
+
+/// The flat protocol (`env::flat_evaluation_config`, `eval::flat_protocol`) for `model` on the
+/// simulator `Sim`, with `envs` parallel envs.
+template <class Sim>
+eval::FlatSummary evaluate_flat(const RunConfig& c, agent::Model<float>& model,
+                                const eval::ProtocolConfig& protocol, Index envs) {
+  env::Config e = env::flat_evaluation_config(c.env, c.env.seed);
+  e.num_envs = envs;
+  if (protocol.smoke) e.termination.episode_length = protocol.time_limit_s;
+  Rig<Sim> rig(c, e);
+  train::AgentPolicy<float> policy(model, e.num_envs);
+  return eval::summarize_flat(eval::run_protocol(protocol, rig.task, policy));
 }
 
 /// The AMP prior's motion library.

@@ -574,3 +574,63 @@ TEST_CASE("reward normalisation divides by the running std of the discounted ret
   CHECK(std::isfinite(stats.value));
   CHECK(m.arena.values() != before);
 }
+
+TEST_CASE("the value loss trains the shared encoders unless value_trains_encoders is off",
+          "[agent][gradients]") {
+  for (bool trains : {true, false}) {
+    auto cfg = tiny(agent::Method::ppo);
+    cfg.value_trains_encoders = trains;
+    auto m = agent::make_model<float>(cfg);
+    const Index n = 4;
+    auto tr = agent::make_trainer(m, n);
+    auto r = agent::make_rollout(m, n);
+    core::Rng rng(8);
+    collect(m, tr, r, n, rng);
+    ad::Tape<float> t;
+    const auto batch = whole_rollout(r);
+    const auto f = agent::forward(m, t, batch);
+    m.arena.zero_grad();
+    t.backward(ad::sum(t, f.value));
+    double encoder = 0, critic = 0;
+    for (const auto& e : m.arena.entries()) {
+      const double g = m.arena.grad(m.arena.find(e.name)).squaredNorm();
+      if (e.name.rfind("proprio_encoder.", 0) == 0 || e.name.rfind("depth_encoder.", 0) == 0)
+        encoder += g;
+      if (e.name.rfind("critic.", 0) == 0) critic += g;
+    }
+    INFO("value_trains_encoders " << trains);
+    CHECK(critic > 0);
+    CHECK((encoder > 0) == trains);
+  }
+}
+
+TEST_CASE("rollout_kl: zero for the policy that collected, the update's drift after it",
+          "[agent][kl]") {
+  for (auto method : {agent::Method::wmloco, agent::Method::ppo}) {
+    auto cfg = tiny(method);
+    cfg.use_amp = false;
+    auto m = agent::make_model<float>(cfg);
+    const Index n = 4;
+    auto tr = agent::make_trainer(m, n);
+    auto r = agent::make_rollout(m, n);
+    core::Rng rng(11);
+    collect(m, tr, r, n, rng);
+    ad::Tape<float> t;
+    INFO(agent::name_of(method));
+    // rsl_rl's estimator has log(σ'/σ + 1e-5): its floor at no change is A·log(1 + 1e-5)
+    const double floor = double(cfg.inputs.action) * std::log1p(1e-5);
+    CHECK(agent::rollout_kl(m, r, t) == Approx(floor).margin(1e-7));
+    agent::update(m, tr, r, nullptr, 0.02);
+    const double kl = agent::rollout_kl(m, r, t);
+    // by hand: the whole rollout through the training forward, against the stored policy
+    const auto batch = whole_rollout(r);
+    t.clear();
+    const auto f = agent::forward(m, t, batch);
+    const MatX<float> mean = t.value(f.mean);
+    const MatX<float> std =
+        m.arena.value(m.action_dist.log_std).array().exp().matrix().replicate(1, mean.cols());
+    CHECK(kl > floor + 1e-6);
+    CHECK(kl == Approx(ppo::mean_gaussian_kl(r.storage.action_mean, r.storage.action_std, mean,
+                                             std)).epsilon(1e-6));
+  }
+}

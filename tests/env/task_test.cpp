@@ -225,15 +225,26 @@ TEST_CASE("terminations: tilt, low height, goal, blow-up and exact time-out", "[
     CHECK(r.info.reason[0] == env::Termination::fall);
     CHECK(r.info.terminated[0] == 1);
   }
-  SECTION("crossing the goal line is success") {
+  SECTION("crossing the goal line is success, bootstrapped like a time-out") {
     Rig r(c);
     const double gx = r.task.world().tiles()[std::size_t(r.task.tile_of(0))].goal.x;
     place(r, 0, pose_at(gx + 0.05, 4.0 + r.task.world().tiles()[std::size_t(r.task.tile_of(0))]
                                              .origin.y(), 0.9));
     r.step(MatX<double>::Zero(12, 1));
     CHECK(r.info.reason[0] == env::Termination::goal_reached);
-    CHECK(r.info.terminated[0] == 1);
+    CHECK(r.info.terminated[0] == 0);  // not a death: its future value is not cut to zero
+    CHECK(r.info.truncated[0] == 1);
+    CHECK(r.task.reward_inputs().timed_out(0, 0) == 1);  // no termination penalty either
     CHECK(r.info.goal_distance(0) > 0);
+  }
+  SECTION("without the goal line, crossing it ends nothing") {
+    env::Config no_goal = c;
+    no_goal.termination.goal_line = false;
+    Rig r(no_goal);
+    const auto& tile = r.task.world().tiles()[std::size_t(r.task.tile_of(0))];
+    place(r, 0, pose_at(tile.goal.x + 0.05, 4.0 + tile.origin.y(), 0.9));
+    r.step(MatX<double>::Zero(12, 1));
+    CHECK(r.info.reason[0] == env::Termination::none);
   }
   SECTION("the time limit truncates at exactly its step") {
     Rig r(c);
@@ -554,4 +565,96 @@ TEST_CASE("randomisation the sim lacks: skipped, or an error when strict", "[env
   CHECK(std::isnan(task.added_mass_of(0)));
   c.randomization.strict = true;
   CHECK_THROWS_WITH((env::LocomotionTask<BareSim, double>(c, s)), Catch::Contains("friction"));
+}
+
+TEST_CASE("blind, with the gait phase: no depth, sin/cos of the clock in every frame", "[env]") {
+  env::Config c = small_config(2);
+  c.blind = true;
+  c.obs.gait_phase = true;
+  c.obs.noise_level = 0;
+  Rig r(c);
+  const env::ObservationSpec s = r.task.spec();
+  CHECK(s.depth == 0);
+  CHECK(s.depth_height == 0);
+  CHECK(s.proprio_frame == 42 + 2);
+  CHECK(r.obs.depth.rows() == 0);
+  const rewards::GaitClock<double> clock{};
+  for (int k = 1; k <= 7; ++k) {
+    r.hold(1);
+    const double phi = clock.phase(0.02 * k, 0);
+    for (Index e = 0; e < 2; ++e) {
+      CHECK(r.obs.proprio_frame(42, e) == Approx(std::sin(2 * M_PI * phi)));
+      CHECK(r.obs.proprio_frame(43, e) == Approx(std::cos(2 * M_PI * phi)));
+    }
+  }
+  // the action block stays where it was, before the phase
+  MatX<double> a = MatX<double>::Constant(12, 2, 0.3);
+  r.step(a);
+  CHECK(r.obs.proprio_frame(30, 0) == Approx(0.3));
+  CHECK(r.obs.proprio_frame(41, 1) == Approx(0.3));
+}
+
+TEST_CASE("reward inputs: base and foot heights above the terrain; the tracking error", "[env]") {
+  env::Config c = small_config(1);
+  Rig r(c);
+  r.hold(2);
+  const auto& in = r.task.reward_inputs();
+  const auto& pos = r.sim.base_position();
+  const double ground = r.task.world().height_at(pos(0, 0), pos(1, 0));
+  CHECK(in.base_height(0, 0) == Approx(pos(2, 0) - ground));
+  for (int f = 0; f < 2; ++f) {
+    const double x = in.foot_pos(3 * f, 0), y = in.foot_pos(3 * f + 1, 0);
+    CHECK(in.foot_height(f, 0) == Approx(in.foot_pos(3 * f + 2, 0) -
+                                         r.task.world().height_at(x, y)));
+  }
+  const auto& v = r.sim.base_lin_vel_base();
+  const auto& cmd = r.task.commands();
+  CHECK(r.info.velocity_error(0) ==
+        Approx(std::hypot(cmd(0, 0) - v(0, 0), cmd(1, 0) - v(1, 0))));
+}
+
+TEST_CASE("reset poses: q0 scaled per joint within the range, exactly q0 by default", "[env]") {
+  env::Config c = small_config(8);
+  Rig exact(c);
+  for (Index e = 0; e < 8; ++e)
+    CHECK(exact.sim.joint_pos().col(e).isApprox(g1().default_pose, 1e-12));
+  c.robot.init_pose_scale_lo = 0.5;
+  c.robot.init_pose_scale_hi = 1.5;
+  Rig scaled(c);
+  bool differs = false;
+  for (Index e = 0; e < 8; ++e)
+    for (Index j = 0; j < 12; ++j) {
+      const double q0 = g1().default_pose[j], q = scaled.sim.joint_pos()(j, e);
+      CHECK(std::abs(q) >= 0.5 * std::abs(q0) - 1e-12);
+      CHECK(std::abs(q) <= 1.5 * std::abs(q0) + 1e-12);
+      differs = differs || std::abs(q - q0) > 1e-6;
+    }
+  CHECK(differs);
+  c.robot.init_pose_scale_lo = 2.0;
+  c.robot.init_pose_scale_hi = 1.0;
+  CHECK_THROWS_WITH(env::validate(c), Catch::Contains("init_pose_scale"));
+}
+
+TEST_CASE("the flat evaluation config: one flat tile, 20 s, drawn commands, no goal line",
+          "[env]") {
+  env::Config c = small_config(4);
+  const env::Config e = env::flat_evaluation_config(c, 3);
+  CHECK(e.evaluation);
+  CHECK_FALSE(e.terrain.grid);
+  CHECK(e.terrain.eval_class == terrain::TerrainClass::flat);
+  CHECK(e.termination.episode_length == 20.0);
+  CHECK_FALSE(e.termination.goal_line);
+  CHECK(e.schedule == "flat");
+  CHECK_FALSE(e.command.heading_command);
+  CHECK(e.command.vx_lo == 0.3);
+  CHECK(e.command.vx_hi == 1.0);
+  CHECK(e.command.standing_share == 0);
+  Rig r(e);
+  for (int k = 0; k < 5; ++k) {
+    r.hold(1);
+    for (Index j = 0; j < 4; ++j) {
+      CHECK(r.task.commands()(0, j) >= 0.3);
+      CHECK(std::abs(r.task.commands()(2, j)) <= 0.5);
+    }
+  }
 }

@@ -67,6 +67,7 @@ class FakeEnvT {
       info.pelvis_acceleration(0, j) = s.pelvis_acceleration;
       info.action_rate(0, j) = s.action_rate;
       info.torque_ratio(0, j) = s.torque_ratio;
+      info.velocity_error(0, j) = s.velocity_error;
       info.illegal_foot_points.col(j) << s.illegal_foot_points[0], s.illegal_foot_points[1];
       const bool ended = step_[u] + 1 == sc.steps;
       info.terminated[u] = ended && sc.end != env::Termination::time_out;
@@ -101,6 +102,7 @@ class FakeEnvT {
     info.pelvis_acceleration = RowVecX<S>::Zero(n);
     info.action_rate = RowVecX<S>::Zero(n);
     info.torque_ratio = RowVecX<S>::Zero(n);
+    info.velocity_error = RowVecX<S>::Zero(n);
     info.illegal_foot_points = MatX<S>::Zero(2, n);
   }
 

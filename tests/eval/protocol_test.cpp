@@ -261,3 +261,28 @@ TEST_CASE("a float env is classified like a double one", "[eval]") {
     CHECK(f.end_time_s == Approx(d.end_time_s).epsilon(1e-6));
   }
 }
+
+TEST_CASE("the flat protocol: surviving 20 s is the success, the goal line does not count",
+          "[eval]") {
+  ProtocolConfig flat = flat_protocol();
+  flat.episodes = 1;
+  flat.smoke = true;
+  CHECK(flat.time_limit_s == 20);
+  const int limit = steps_at(20);
+  // walks past the goal line at 0.5 m/s (at 20 s from 10 m ahead), tracking 0.1 m/s off
+  const Script survives{limit, Termination::time_out, [](int, StepSample& s) {
+                          s.base_x = 0.6 * s.episode_time;
+                          s.goal_distance = s.base_x - 10;
+                          s.velocity_error = 0.1;
+                        }};
+  const EpisodeRecord ok = run_one(survives, flat);
+  CHECK(ok.outcome == Outcome::success);
+  CHECK(ok.end_time_s == Approx(20.0));
+  CHECK(ok.velocity_error_m_s == Approx(0.1));
+  CHECK(std::isnan(ok.crossing_time_s));
+  // standing still the whole time is a survival too (tracking is measured apart)
+  CHECK(run_one(walk(limit, Termination::time_out, 0.0), flat).outcome == Outcome::success);
+  CHECK(run_one(walk(300, Termination::fall, 0.5), flat).outcome == Outcome::fall);
+  // the paper's protocol on the same walk: the goal crossing at 16.7 s is its success
+  CHECK(run_one(survives).crossing_time_s == Approx(10 / 0.6).margin(FakeEnv::dt));
+}

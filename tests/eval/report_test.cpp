@@ -146,3 +146,25 @@ TEST_CASE("the paper's tables are stored as printed in the paper", "[eval]") {
   CHECK(generator_row(Tier::medium) == 4);
   CHECK(generator_row(Tier::hard) == 9);
 }
+
+TEST_CASE("the flat summary: no-fall rate with its Wilson interval, mean tracking error",
+          "[eval]") {
+  std::vector<EpisodeRecord> records(50);
+  for (int i = 0; i < 50; ++i) {
+    records[std::size_t(i)].outcome = i < 48 ? Outcome::success : Outcome::fall;
+    records[std::size_t(i)].velocity_error_m_s = i % 2 == 0 ? 0.1 : 0.2;
+  }
+  const FlatSummary f = summarize_flat(records);
+  CHECK(f.episodes == 50);
+  CHECK(f.survived == 48);
+  CHECK(f.no_fall_pct() == Approx(96.0));
+  const Interval w = wilson_interval(48, 50);
+  CHECK(f.wilson.lo == w.lo);
+  CHECK(f.wilson.hi == w.hi);
+  CHECK(f.velocity_error_mean == Approx(0.15));
+  CHECK(f.velocity_error_std == Approx(0.05));
+  const std::string md = flat_table_markdown(f, "flat, reference");
+  CHECK_THAT(md, Catch::Contains("| ours | 50 | 96.0 ["));
+  CHECK_THAT(md, Catch::Contains("| 2 | 0.150 ± 0.050 |"));
+  CHECK_THROWS_AS(summarize_flat({}), Error);
+}

@@ -37,6 +37,8 @@ StepInputs<double> busy_inputs(Index n) {
     in.foot_vel.col(j) << 0.1, s, 0.05, 0.5, 0.2, 0.1;
     in.foot_projected_gravity.col(j) << 0.1, 0.0, -0.99, 0.0, s, -0.99;
     in.foot_support_ratio.col(j) << 0.7, 1.0;
+    in.foot_height.col(j) << 0.02, 0.1 + s;
+    in.base_height(0, j) = 0.7 + 0.1 * s;
     in.boundary_points(0, j) = double(j);
     in.riser_points(0, j) = 2;
     in.tread_ratio(0, j) = 0.8;
@@ -78,7 +80,7 @@ RowVecX<double> reference_total(const Schedule& s, const StepInputs<double>& in,
 TEST_CASE("total = sum of w * r * dt over the present terms", "[rewards][manager]") {
   const Index n = 5;
   const auto in = busy_inputs(n);
-  for (const Schedule& s : {stairs_schedule(), stones_schedule()}) {
+  for (const Schedule& s : {stairs_schedule(), stones_schedule(), flat_schedule()}) {
     INFO(s.label);
     RewardManager<double> m({}, s, n);
     RowVecX<double> total(n);
@@ -94,6 +96,31 @@ TEST_CASE("total = sum of w * r * dt over the present terms", "[rewards][manager
     CHECK(raw.isApprox(total / in.dt, 1e-12));
     CHECK(static_cast<std::size_t>(m.values().rows()) == s.entries.size());
   }
+}
+
+TEST_CASE("only_positive clips the total at zero before the termination term",
+          "[rewards][manager]") {
+  Schedule s{"test", {{"alive", 1.0}, {"lin_vel_z_l2", -2.0}, {"termination", -10.0}}};
+  auto in = busy_inputs(3);
+  in.base_lin_vel.row(2) << 0.0, 1.0, 1.0;  // env 0 earns +1, envs 1 and 2 lose 2 and gain 1
+  in.terminated << 0, 0, 1;
+  in.timed_out << 0, 0, 0;
+  RewardManager<double> plain({.scale_by_dt = false}, s, 3), clipped(
+      {.scale_by_dt = false, .only_positive = true}, s, 3);
+  RowVecX<double> a(3), b(3);
+  plain.compute(in, a);
+  clipped.compute(in, b);
+  CHECK(a[0] == Approx(1.0));
+  CHECK(a[1] == Approx(-1.0));
+  CHECK(a[2] == Approx(-11.0));
+  CHECK(b[0] == Approx(1.0));
+  CHECK(b[1] == 0.0);
+  CHECK(b[2] == Approx(-10.0));  // the death penalty survives the clip
+  // without a termination term the whole total is clipped
+  Schedule t{"test", {{"alive", 1.0}, {"lin_vel_z_l2", -2.0}}};
+  RewardManager<double> only({.scale_by_dt = false, .only_positive = true}, t, 3);
+  only.compute(in, b);
+  CHECK(b[2] == 0.0);
 }
 
 TEST_CASE("absent rows are not evaluated, zero rows are logged but add nothing",
@@ -218,6 +245,8 @@ TEST_CASE("the manager works in float", "[rewards][manager]") {
   in.foot_projected_gravity = ind.foot_projected_gravity.cast<float>();
   in.foot_support_ratio = ind.foot_support_ratio.cast<float>();
   in.foot_pos = ind.foot_pos.cast<float>();
+  in.foot_height = ind.foot_height.cast<float>();
+  in.base_height = ind.base_height.cast<float>();
   in.boundary_points = ind.boundary_points.cast<float>();
   in.riser_points = ind.riser_points.cast<float>();
   in.tread_ratio = ind.tread_ratio.cast<float>();

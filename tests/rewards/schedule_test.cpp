@@ -85,11 +85,15 @@ void check_column(const Schedule& s, std::optional<double> Row::*column) {
 
 }  // namespace
 
-TEST_CASE("the term list is the paper's 42 rows, in order", "[rewards][schedule]") {
+TEST_CASE("the term list is the paper's 42 rows, in order, then unitree's G1 gait terms",
+          "[rewards][schedule]") {
   REQUIRE(paper_table.size() == 42);
-  REQUIRE(num_terms == 42);
-  for (std::size_t i = 0; i < num_terms; ++i) CHECK(term_names[i] == paper_table[i].term);
+  REQUIRE(num_paper_terms == 42);
+  for (std::size_t i = 0; i < num_paper_terms; ++i) CHECK(term_names[i] == paper_table[i].term);
   CHECK(term_index("termination") == 41);
+  REQUIRE(num_terms == 46);
+  CHECK(term_names[42] == "base_height_l2");
+  CHECK(term_names[45] == "contact_no_vel");
   CHECK(term_index("nope") == -1);
 }
 
@@ -98,6 +102,24 @@ TEST_CASE("the built-in schedules carry exactly the paper's weights", "[rewards]
   check_column(stones_schedule(), &Row::stones);
   check_column(builtin_schedule("stairs"), &Row::stairs);
   CHECK_THROWS_AS(builtin_schedule("gaps"), Error);
+}
+
+TEST_CASE("the flat schedule is unitree_rl_gym's G1 reward scales", "[rewards][schedule]") {
+  // legged_gym/envs/g1/g1_config.py `rewards.scales`, beside our name for each term
+  const std::vector<std::pair<std::string, double>> unitree = {
+      {"tracking_lin_vel", 1.0},     {"tracking_ang_vel", 0.5},  {"lin_vel_z_l2", -2.0},
+      {"ang_vel_xy_l2", -0.05},      {"flat_orientation_l2", -1.0},
+      {"base_height_l2", -10.0},     {"joint_acc_l2", -2.5e-7},  {"joint_vel_l2", -1e-3},
+      {"action_rate_walking_l2", -0.01}, {"joint_pos_limits", -5.0}, {"alive", 0.15},
+      {"hip_deviation", -1.0},       {"contact_no_vel", -0.2},   {"feet_swing_height", -20.0},
+      {"gait_contact", 0.18}};
+  const Schedule s = builtin_schedule("flat");
+  CHECK(s.entries.size() == unitree.size());
+  for (const auto& [name, w] : unitree) {
+    INFO(name);
+    REQUIRE(s.find(name) != nullptr);
+    CHECK(s.find(name)->weight == w);
+  }
 }
 
 TEST_CASE("overrides change a weight, add a term and remove one", "[rewards][schedule]") {

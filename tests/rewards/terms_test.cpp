@@ -222,6 +222,45 @@ TEST_CASE("gait clock: legs half a cycle apart, 55 % stance", "[rewards]") {
   CHECK(r[1] == Approx(0.5));
 }
 
+TEST_CASE("unitree's G1 gait terms: clock contact, swing height, contact velocity, base height",
+          "[rewards]") {
+  auto in = make_inputs(3);
+  // t = 0.2: left in stance, right in swing (see the gait clock case)
+  in.episode_time.setConstant(0.2);
+  in.foot_contact.col(0) << 1, 0;  // both match the clock
+  in.foot_contact.col(1) << 1, 1;  // the right foot should be in the air
+  in.foot_contact.col(2) << 0, 1;  // both wrong
+  GaitContact<double> contact;
+  auto r = eval(contact, in);
+  CHECK(r[0] == 2);
+  CHECK(r[1] == 1);
+  CHECK(r[2] == 0);
+
+  in.foot_height.col(0) << 0.30, 0.08;  // the swing foot at the target
+  in.foot_height.col(1) << 0.30, 0.18;  // a foot in contact counts nothing
+  in.foot_height.col(2) << 0.03, 0.00;  // left swinging 5 cm low
+  FeetSwingHeight<double> swing;
+  r = eval(swing, in);
+  CHECK(r[0] == Approx(0.0).margin(1e-15));
+  CHECK(r[1] == Approx(0.0).margin(1e-15));
+  CHECK(r[2] == Approx(0.05 * 0.05));
+
+  in.foot_vel.col(1) << 0.1, 0.2, 0.2, 0, 0, 0.5;  // both feet in contact in env 1
+  in.foot_vel.col(2) << 1, 1, 1, 0.3, 0, 0;        // env 2: only the right foot in contact
+  ContactNoVel<double> slip;
+  r = eval(slip, in);
+  CHECK(r[0] == 0);
+  CHECK(r[1] == Approx(0.09 + 0.25));
+  CHECK(r[2] == Approx(0.09));
+
+  in.base_height << 0.78, 0.68, 0.90;
+  BaseHeightL2<double> height;
+  r = eval(height, in);
+  CHECK(r[0] == Approx(0.0).margin(1e-15));
+  CHECK(r[1] == Approx(0.01));
+  CHECK(r[2] == Approx(0.0144));
+}
+
 TEST_CASE("body and orientation terms", "[rewards]") {
   auto in = make_inputs(1);
   in.joint_pos(0, 0) = 5.0;  // hip pitch is not a deviation joint

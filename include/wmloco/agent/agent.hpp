@@ -213,8 +213,10 @@ Forward forward(Model<S>& m, autodiff::Tape<S>& t, const Batch<S>& b) {
                      ? policy_parts.front()
                      : ad::concat_rows(t, std::span<const ad::Var>(policy_parts));
   out.mean = nn::forward(t, m.arena, m.actor, x);
+  // the critic's view of the shared features; detached, the value loss trains the critic alone
+  const auto shared = c.value_trains_encoders ? x : ad::stop_gradient(t, x);
   const auto critic_in =
-      c.inputs.privileged > 0 ? ad::concat_rows(t, {x, t.view(b.privileged)}) : x;
+      c.inputs.privileged > 0 ? ad::concat_rows(t, {shared, t.view(b.privileged)}) : shared;
   out.value = nn::forward(t, m.arena, m.critic, critic_in);
   WMLOCO_CHECK_SIZE(t.cols(out.mean), cols, "agent forward: batch columns");
   return out;

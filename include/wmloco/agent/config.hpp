@@ -45,6 +45,10 @@ struct Config {
   /// PPO gradients through f = g(h) into the RSSM: the paper co-trains end-to-end (false);
   /// WMP stops the gradient (true).
   bool detach_features = false;
+  /// the value loss's gradient through the critic into the shared encoders (proprio, depth,
+  /// RSSM features): the paper's shared backbone trains on it (true); false detaches the
+  /// critic's input, so the encoders learn from the policy and world-model losses only
+  bool value_trains_encoders = true;
   // actor-critic
   // the paper gives no sizes: 4 experts of [256, 128] each (one expert of rsl_rl's
   // [512, 256, 128] costs as much as three of these, and four of those would dominate the update)

@@ -273,6 +273,38 @@ std::vector<std::vector<Index>> minibatch_columns(bool recurrent, Index steps, I
   return ppo::sample_minibatches(steps * envs, mini_batches, rng);
 }
 
+/// The minibatch of a rollout's `columns` as the training forward reads it (`minibatch_columns`
+/// order: time-major over the part's envs when recurrent).
+template <Scalar S>
+void gather_batch(const Rollout<S>& r, const std::vector<Index>& columns, bool recurrent,
+                  Batch<S>& b) {
+  const auto& st = r.storage;
+  const Index T = st.steps;
+  const Index B = static_cast<Index>(columns.size()) / (recurrent ? T : 1);
+  b.steps = recurrent ? T : 1;
+  b.envs = B;
+  b.phase = r.phase;
+  auto g = [&](Group grp, MatX<S>& to) { gather(st.observations[grp], columns, to); };
+  g(g_proprio, b.proprio);
+  g(g_proprio_frame, b.proprio_frame);
+  g(g_depth, b.depth);
+  g(g_command, b.command);
+  g(g_privileged, b.privileged);
+  g(g_prev_action, b.prev_actions);
+  g(g_wm_noise, b.wm_noise);
+  g(g_wm_reward, b.wm_reward);
+  g(g_wm_start, b.wm_starts);
+  gather(st.actions, columns, b.actions);
+  gather_scalars(st.episode_starts, columns, b.starts);
+  if (!recurrent) return;
+  b.initial_deter.resize(r.initial_deter.rows(), B);
+  b.initial_stoch.resize(r.initial_stoch.rows(), B);
+  for (Index j = 0; j < B; ++j) {  // the envs of step 0's columns
+    b.initial_deter.col(j) = r.initial_deter.col(columns[static_cast<std::size_t>(j)]);
+    b.initial_stoch.col(j) = r.initial_stoch.col(columns[static_cast<std::size_t>(j)]);
+  }
+}
+
 inline void require_finite(double v, const char* term, std::int64_t iteration, Index epoch,
                            Index minibatch) {
   WMLOCO_REQUIRE(std::isfinite(v), "non-finite ", term, " (", v, ") at iteration ", iteration,
@@ -303,38 +335,15 @@ UpdateStats update(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, const amp::Motion
     const auto batches = detail::minibatch_columns(recurrent, T, N, c.ppo.mini_batches, tr.rng);
     for (std::size_t k = 0; k < batches.size(); ++k) {
       const auto& columns = batches[k];
-      const Index B = static_cast<Index>(columns.size()) / (recurrent ? T : 1);
-      b.steps = recurrent ? T : 1;
-      b.envs = B;
-      b.phase = r.phase;
-      auto g = [&](Group grp, MatX<S>& to) { detail::gather(st.observations[grp], columns, to); };
-      g(g_proprio, b.proprio);
-      g(g_proprio_frame, b.proprio_frame);
-      g(g_depth, b.depth);
-      g(g_command, b.command);
-      g(g_privileged, b.privileged);
-      g(g_prev_action, b.prev_actions);
-      g(g_wm_noise, b.wm_noise);
-      g(g_wm_reward, b.wm_reward);
-      g(g_wm_start, b.wm_starts);
-      detail::gather(st.actions, columns, b.actions);
+      detail::gather_batch(r, columns, recurrent, b);
       detail::gather(st.action_mean, columns, old_mean);
       detail::gather(st.action_std, columns, old_std);
-      detail::gather_scalars(st.episode_starts, columns, b.starts);
       detail::gather_scalars(st.log_probs, columns, old_log_prob);
       detail::gather_scalars(st.advantages, columns, advantages);
       detail::gather_scalars(st.returns, columns, returns);
       detail::gather_scalars(st.values, columns, old_values);
       if (c.ppo.normalize_advantages && c.ppo.normalize_advantage_per_mini_batch)
         ppo::normalize(advantages);
-      if (recurrent) {
-        b.initial_deter.resize(r.initial_deter.rows(), B);
-        b.initial_stoch.resize(r.initial_stoch.rows(), B);
-        for (Index j = 0; j < B; ++j) {  // the envs of step 0's columns
-          b.initial_deter.col(j) = r.initial_deter.col(columns[static_cast<std::size_t>(j)]);
-          b.initial_stoch.col(j) = r.initial_stoch.col(columns[static_cast<std::size_t>(j)]);
-        }
-      }
       t.clear();
       const auto f = forward(m, t, b);
       const auto log_prob = nn::log_prob(t, m.arena, m.action_dist, f.mean, t.view(b.actions));
@@ -413,6 +422,23 @@ UpdateStats update(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, const amp::Motion
   s.action_std = m.arena.value(m.action_dist.log_std).array().exp().mean();
   ++tr.iteration;
   return s;
+}
+
+/// The mean KL, over every sample of a collected rollout, of the policy of `m` to the policy that
+/// collected it (the quantity the adaptive learning rate steers), by the training forward.
+template <Scalar S>
+double rollout_kl(Model<S>& m, const Rollout<S>& r, autodiff::Tape<S>& t) {
+  const auto& st = r.storage;
+  std::vector<Index> all(static_cast<std::size_t>(st.steps * st.envs));
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = Index(i);
+  Batch<S> b;
+  detail::gather_batch(r, all, m.cfg.has_world_model(), b);
+  t.clear();
+  const auto f = forward(m, t, b);
+  const MatX<S> mean = t.value(f.mean);
+  const MatX<S> std =
+      m.arena.value(m.action_dist.log_std).array().exp().matrix().replicate(1, mean.cols());
+  return ppo::mean_gaussian_kl(st.action_mean, st.action_std, mean, std);
 }
 
 }  // namespace wmloco::agent

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <wmloco/core/check.hpp>
@@ -39,6 +40,9 @@ struct RobotConfig {
   std::string right_foot = "right_ankle_roll_link"; ///< right foot body
   double mass = 35.0;              ///< total robot mass [kg] (G1 12-DoF ≈ 35 kg), for energy
   double spawn_height = 0.80;      ///< base height above the spawn surface [m] (unitree 0.8)
+  /// reset joint positions q₀·U(lo, hi) per joint (legged_gym `reset_dofs`: 0.5–1.5); 1–1
+  /// resets exactly to q₀, the default
+  double init_pose_scale_lo = 1.0, init_pose_scale_hi = 1.0;
   /// torso frame in the pelvis frame [m]: the 12-DoF G1's torso is welded to the pelvis, so the
   /// camera mount (given on the torso) is applied to the pelvis pose shifted by this
   Vec3<double> torso_offset = Vec3<double>::Zero();
@@ -54,6 +58,9 @@ struct ObservationConfig {
   /// command scales (vx, vy, yaw rate): unitree `commands_scale` = (lin_vel, lin_vel, ang_vel)
   Vec3<double> command = Vec3<double>(2.0, 2.0, 0.25);
   int history = 5;           ///< frames in the proprio history (the paper: 5)
+  /// append (sin 2πφ, cos 2πφ) of the gait clock's left-leg phase φ to each proprio frame
+  /// (unitree_rl_gym's G1 observation), so the clock-driven reward terms are observable
+  bool gait_phase = false;
   bool privileged = true;    ///< build the critic's privileged observation
   /// privileged height samples: a grid of x offsets × y offsets around the base, base-yaw
   /// aligned (legged_gym `measured_points_x/y`, 17 × 11)
@@ -91,6 +98,7 @@ struct TerminationConfig {
   double max_tilt = 1.0;         ///< fall: angle between base z and world z above this [rad]
   double min_height = 0.3;       ///< fall: base height above the terrain under it below [m]
   double contact_force = 1.0;    ///< fall: pelvis contact force above this [N]
+  bool goal_line = true;         ///< end the episode when the base crosses the tile's goal line
   bool stuck = false;            ///< end on no progress (moving commands only)
   double stuck_window = 5.0;     ///< s over which progress is measured
   double stuck_progress = 0.2;   ///< m of +x progress required per window
@@ -142,7 +150,12 @@ struct Config {
   sensors::ZoneQueryConfig<double> zones{};
   double contact_threshold = 1.0;  ///< foot / body contact when ‖F‖ above this [N]
   double pit_depth = 0.1;          ///< a foot point over terrain this far below 0 is in a pit [m]
-  std::string schedule = "stairs";            ///< built-in reward schedule: stairs or stones
+  /// no depth camera: nothing is rendered and the depth observation is 0 × 0 (blind policies)
+  bool blind = false;
+  std::string schedule = "stairs";  ///< built-in reward schedule: stairs, stones or flat
+  /// clip each step's reward total at zero before the termination term (legged_gym's
+  /// only_positive_rewards); off in the paper's schedules
+  bool only_positive_rewards = false;
   std::vector<std::string> reward_overrides;  ///< `rewards.<term>=<w|none>` lines
   bool profile = false;                       ///< accumulate per-stage wall time in `Stats`
 };
@@ -171,6 +184,10 @@ inline void validate(const Config& c) {
   WMLOCO_REQUIRE(c.robot.mass > 0, "Config.robot.mass must be > 0, got ", c.robot.mass);
   WMLOCO_REQUIRE(c.robot.spawn_height > 0, "Config.robot.spawn_height must be > 0, got ",
                  c.robot.spawn_height);
+  WMLOCO_REQUIRE(c.robot.init_pose_scale_lo > 0 &&
+                     c.robot.init_pose_scale_lo <= c.robot.init_pose_scale_hi,
+                 "Config.robot.init_pose_scale_lo/hi must satisfy 0 < lo <= hi, got ",
+                 c.robot.init_pose_scale_lo, ", ", c.robot.init_pose_scale_hi);
   WMLOCO_REQUIRE(c.obs.history >= 1, "Config.obs.history must be >= 1, got ", c.obs.history);
   WMLOCO_REQUIRE(c.obs.height_nx >= 1 && c.obs.height_ny >= 1,
                  "Config.obs.height_nx/height_ny must be >= 1, got ", c.obs.height_nx, " x ",
@@ -221,8 +238,8 @@ inline void validate(const Config& c) {
                  c.terrain.world.levels.num_rows, ")");
   WMLOCO_REQUIRE(c.contact_threshold >= 0, "Config.contact_threshold must be >= 0, got ",
                  c.contact_threshold);
-  WMLOCO_REQUIRE(c.schedule == "stairs" || c.schedule == "stones",
-                 "Config.schedule must be 'stairs' or 'stones', got '", c.schedule, "'");
+  WMLOCO_REQUIRE(c.schedule == "stairs" || c.schedule == "stones" || c.schedule == "flat",
+                 "Config.schedule must be 'stairs', 'stones' or 'flat', got '", c.schedule, "'");
 }
 
 /// The paper's evaluation protocol on one held-out tile of `cls` at `tier`: 45 s episodes, no
@@ -245,6 +262,28 @@ inline Config evaluation_config(terrain::Tier tier, terrain::TerrainClass cls, C
   base.terrain.spawn_yaw = 0;
   base.terrain.spawn_jitter = 0;
   base.schedule = cls == terrain::TerrainClass::stones ? "stones" : "stairs";
+  return base;
+}
+
+/// The flat-ground protocol's env: `evaluation_config` on one flat tile with 20 s episodes and
+/// legged_gym-style commands — forward 0.3–1.0 m/s, lateral ±0.3 m/s, yaw rate ±0.5 rad/s drawn
+/// (not heading-driven), resampled every 10 s, never standing — and the flat schedule.
+inline Config flat_evaluation_config(Config base, std::uint64_t seed = 0) {
+  base = evaluation_config(terrain::Tier::easy, terrain::TerrainClass::flat, std::move(base),
+                           seed);
+  base.termination.episode_length = 20.0;
+  base.termination.goal_line = false;
+  base.schedule = "flat";
+  CommandConfig& k = base.command;
+  k.vx_lo = 0.3;
+  k.vx_hi = 1.0;
+  k.vy_lo = -0.3;
+  k.vy_hi = 0.3;
+  k.yaw_lo = -0.5;
+  k.yaw_hi = 0.5;
+  k.heading_command = false;
+  k.standing_share = 0;
+  k.resampling_time = 10.0;
   return base;
 }
 

@@ -95,6 +95,7 @@ struct StepInfo {
   RowVecX<S> pelvis_acceleration;  ///< [1 × N] ‖a_pelvis‖ [m/s²]
   RowVecX<S> action_rate;          ///< [1 × N] ‖a_t − a_{t−1}‖
   RowVecX<S> torque_ratio;         ///< [1 × N] mean_j |τ_j| / τ_max,j
+  RowVecX<S> velocity_error;       ///< [1 × N] ‖c_xy − v_xy‖, base frame [m/s] (may be empty)
   MatX<S> illegal_foot_points;  ///< [2 × N] per foot (left, right): points in risers, or in
                                 ///< contact over a gap / off stone tops
   MatX<S> amp_transition;          ///< [2·amp_state × N] (s_t, s_{t+1}) for the discriminator

@@ -140,8 +140,8 @@ class LocomotionTask {
     s.proprio_frame = frame_size();
     s.history = cfg_.obs.history;
     s.proprio = s.proprio_frame * s.history;
-    s.depth_height = cfg_.camera.crop_height;
-    s.depth_width = cfg_.camera.crop_width;
+    s.depth_height = cfg_.blind ? 0 : cfg_.camera.crop_height;
+    s.depth_width = cfg_.blind ? 0 : cfg_.camera.crop_width;
     s.depth = s.depth_height * s.depth_width;
     s.command = 3;
     s.privileged = cfg_.obs.privileged ? privileged_size() : 0;
@@ -250,6 +250,7 @@ class LocomotionTask {
   double dt_ = 0.02;
   long max_steps_ = 0, resample_steps_ = 0, push_steps_ = 0, stuck_steps_ = 0;
   bool do_friction_ = false, do_mass_ = false, do_push_ = false;
+  rewards::GaitClock<double> gait_clock_{};  // the phase terms' clock, for the phase observation
 
   std::vector<core::Rng> rngs_;
   terrain::CurriculumState curriculum_;
@@ -330,7 +331,7 @@ class LocomotionTask {
     return t1;
   }
 
-  Index frame_size() const { return 3 * j_ + 6; }
+  Index frame_size() const { return 3 * j_ + 6 + (cfg_.obs.gait_phase ? 2 : 0); }
   Index privileged_size() const {
     return 3 + Index(cfg_.obs.height_nx) * cfg_.obs.height_ny + 2;
   }
@@ -383,7 +384,9 @@ class LocomotionTask {
   void build_rewards() {
     rewards::Schedule schedule = rewards::builtin_schedule(cfg_.schedule);
     for (const auto& line : cfg_.reward_overrides) rewards::apply_override(schedule, line);
-    manager_.emplace_back(rewards::ManagerConfig{}, schedule, n_);
+    rewards::ManagerConfig mc;
+    mc.only_positive = cfg_.only_positive_rewards;
+    manager_.emplace_back(mc, schedule, n_);
     for (const auto name : manager_[0].names()) term_names_.emplace_back(name);
   }
 
@@ -425,7 +428,7 @@ class LocomotionTask {
     amp_now_ = MatX<double>::Zero(2 * j_ + 6, n_);
     amp_prev_ = amp_now_;
     frame_ = MatX<double>::Zero(frame_size(), n_);
-    depth_ = MatX<double>::Zero(camera_.crop_pixels(), n_);
+    depth_ = MatX<double>::Zero(cfg_.blind ? 0 : camera_.crop_pixels(), n_);
     foot_pose_.resize(2 * un);
     torso_pose_.resize(un);
     const Index p = foot_grid_.points_per_foot();
@@ -472,6 +475,8 @@ class LocomotionTask {
     in.foot_projected_gravity = z(6);
     in.foot_support_ratio = z(2);
     in.foot_pos = z(6);
+    in.foot_height = z(2);
+    in.base_height = z(1);
     in.boundary_points = z(1);
     in.riser_points = z(1);
     in.tread_ratio = z(2 * max_treads_);
@@ -501,6 +506,7 @@ class LocomotionTask {
     rows(info.pelvis_acceleration, 1);
     rows(info.action_rate, 1);
     rows(info.torque_ratio, 1);
+    rows(info.velocity_error, 1);
     rows(info.illegal_foot_points, 2);
     rows(info.amp_transition, 2 * (2 * j_ + 6));
     rows(info.episode_term_sums, static_cast<Index>(term_names_.size()));
@@ -642,7 +648,7 @@ class LocomotionTask {
         r = Termination::blow_up;
       } else if (tilt > t.max_tilt || low || hit) {
         r = Termination::fall;
-      } else if (tile(e).goal.crossed(pos(0, e))) {
+      } else if (t.goal_line && tile(e).goal.crossed(pos(0, e))) {
         r = Termination::goal_reached;
       } else if (t.stuck && steps_[ue] % stuck_steps_ == 0) {
         if (!standing_[ue] && pos(0, e) - stuck_x_[ue] < t.stuck_progress)
@@ -669,6 +675,7 @@ class LocomotionTask {
 
   void fill_inputs(Index begin, Index end) {
     rewards::StepInputs<double>& in = in_;
+    const ConstMatRef<double> base_pos = sim_.base_position();
     const ConstMatRef<double> force = sim_.contact_forces();
     const double thr = cfg_.contact_threshold;
     const double p = double(foot_grid_.points_per_foot());
@@ -680,6 +687,7 @@ class LocomotionTask {
       in.base_yaw(0, e) = yaw_(0, e);
       in.target_heading(0, e) = target_heading();
       in.command.col(e) = command_.col(e);
+      in.base_height(0, e) = base_pos(2, e) - surface_at(base_pos(0, e), base_pos(1, e));
       int boundary = 0, riser = 0;
       in.tread_ratio.col(e).setZero();
       in.stone_ratio.col(e).setZero();
@@ -700,6 +708,8 @@ class LocomotionTask {
         in.foot_contact(f, e) = fn > thr ? 1.0 : 0.0;
         in.foot_force(f, e) = fn;
         in.foot_pos.col(e).segment<3>(3 * f) = foot_pos_.col(e).segment<3>(3 * f);
+        in.foot_height(f, e) =
+            foot_pos_(3 * f + 2, e) - surface_at(foot_pos_(3 * f, e), foot_pos_(3 * f + 1, e));
         in.foot_vel.col(e).segment<3>(3 * f) =
             (foot_pos_.col(e).segment<3>(3 * f) - foot_pos_prev_.col(e).segment<3>(3 * f)) / dt_;
         const Vec4<double> fq = foot_quat_.col(e).segment<4>(4 * f);
@@ -741,7 +751,8 @@ class LocomotionTask {
       in.pillar_contacts(0, e) = pillar;
       const Termination r = reason_[ue];
       in.terminated(0, e) = r != Termination::none ? 1.0 : 0.0;
-      in.timed_out(0, e) = r == Termination::time_out ? 1.0 : 0.0;
+      in.timed_out(0, e) =
+          r == Termination::time_out || r == Termination::goal_reached ? 1.0 : 0.0;
       in.episode_time(0, e) = double(steps_[ue]) * dt_;
     }
   }
@@ -773,6 +784,7 @@ class LocomotionTask {
       const double ex = command_(0, e) - lin(0, e);
       const double ey = command_(1, e) - lin(1, e);
       const double ez = command_(2, e) - ang(2, e);
+      info.velocity_error(e) = S(std::hypot(ex, ey));
       score_xy_[ue] += std::exp(-(ex * ex + ey * ey) / 0.25) * dt_;
       score_yaw_[ue] += std::exp(-ez * ez / 0.25) * dt_;
       amp_state(e);
@@ -794,8 +806,11 @@ class LocomotionTask {
       const Termination r = reason_[ue];
       info.reason[ue] = r;
       if (r == Termination::none) continue;
-      info.truncated[ue] = r == Termination::time_out ? 1 : 0;
-      info.terminated[ue] = r == Termination::time_out ? 0 : 1;
+      // reaching the goal is a success, not a death: its future value is bootstrapped like a
+      // time-out's, so the agent is not taught to stop short of the line
+      const bool cut = r == Termination::time_out || r == Termination::goal_reached;
+      info.truncated[ue] = cut ? 1 : 0;
+      info.terminated[ue] = cut ? 0 : 1;
       info.episode_term_sums.col(e) = sums.col(e).template cast<S>();
       const double xy = score_xy_[ue] / t_max, yaw = score_yaw_[ue] / t_max;
       info.episode_xy_tracking(e) = S(xy);
@@ -837,6 +852,14 @@ class LocomotionTask {
       pose.col(i) << spawn.x(), spawn.y(), spawn.z() + cfg_.robot.spawn_height, q.w(), q.x(),
           q.y(), q.z();
       joints.col(i) = q0_.col(0);
+      const double lo = cfg_.robot.init_pose_scale_lo, hi = cfg_.robot.init_pose_scale_hi;
+      if (lo != 1.0 || hi != 1.0) {
+        for (Index j = 0; j < j_; ++j) {
+          const double q = q0_(j, 0) * r.uniform(lo, hi);
+          joints(j, i) = std::clamp(q, cfg_.robot.pos_lower[std::size_t(j)],
+                                    cfg_.robot.pos_upper[std::size_t(j)]);
+        }
+      }
       const auto& dr = cfg_.randomization;
       if (do_friction_) {
         friction_[ue] = r.uniform(dr.friction_lo, dr.friction_hi);
@@ -904,8 +927,9 @@ class LocomotionTask {
     fit(obs.privileged, s.privileged);
     fit(obs.amp_state, s.amp_state);
     auto t0 = now();
-    sensors::render(camera_, world_, std::span<const core::Pose<double>>(torso_pose_), depth_,
-                    *pool_);
+    if (!cfg_.blind)
+      sensors::render(camera_, world_, std::span<const core::Pose<double>>(torso_pose_), depth_,
+                      *pool_);
     t0 = lap(t0, stats_.depth);
     const ObservationConfig& o = cfg_.obs;
     const ConstMatRef<double> q = sim_.joint_pos();
@@ -922,7 +946,12 @@ class LocomotionTask {
         f.segment(j_, j_) = qd.col(e) * o.dof_vel;
         f.segment(2 * j_, 3) = w.col(e) * o.ang_vel;
         f.segment(2 * j_ + 3, 3) = gravity_.col(e);
-        f.tail(j_) = action_.col(e);
+        f.segment(2 * j_ + 6, j_) = action_.col(e);
+        if (o.gait_phase) {
+          const double phi = gait_clock_.phase(double(steps_[static_cast<std::size_t>(e)]) * dt_, 0);
+          f(3 * j_ + 6) = std::sin(2 * M_PI * phi);
+          f(3 * j_ + 7) = std::cos(2 * M_PI * phi);
+        }
         if (noisy) add_noise(e, f);
         obs.command.col(e) = command_.col(e).cwiseProduct(o.command).template cast<S>();
         obs.depth.col(e) = depth_.col(e).template cast<S>();
@@ -968,6 +997,12 @@ class LocomotionTask {
           force.col(e).segment<3>(3 * feet_[std::size_t(ft)]).norm() > cfg_.contact_threshold;
       p(row++) = S(contact ? 1 : 0);
     }
+  }
+
+  // terrain height at (x, y); a pit's floor where there is no surface
+  double surface_at(double x, double y) const {
+    const double h = world_.height_at(x, y);
+    return std::isfinite(h) ? h : -cfg_.terrain.world.tile.pit_depth;
   }
 
   static double grid(double lo, double hi, int i, int n) {

@@ -28,6 +28,7 @@ struct StepSample {
   double pelvis_acceleration = 0;  ///< [m/s²]
   double action_rate = 0;          ///< ‖a_t − a_{t−1}‖
   double torque_ratio = 0;         ///< mean_j |τ_j| / τ_max,j
+  double velocity_error = std::numeric_limits<double>::quiet_NaN();  ///< ‖c_xy − v_xy‖ [m/s]
   double illegal_foot_points[2] = {0, 0};  ///< per foot (left, right): points in risers, gaps
                                           ///< or off stone tops
   bool ended = false;              ///< terminated or truncated at this step
@@ -51,6 +52,7 @@ StepSample sample_of(const env::StepInfo<S>& info, Index j) {
   s.pelvis_acceleration = double(info.pelvis_acceleration(0, j));
   s.action_rate = double(info.action_rate(0, j));
   s.torque_ratio = double(info.torque_ratio(0, j));
+  if (info.velocity_error.size() > j) s.velocity_error = double(info.velocity_error(0, j));
   for (int f = 0; f < 2; ++f) s.illegal_foot_points[f] = double(info.illegal_foot_points(f, j));
   const auto u = static_cast<std::size_t>(j);
   s.ended = info.terminated[u] != 0 || info.truncated[u] != 0;
@@ -104,8 +106,9 @@ class EpisodeTracker {
       milestone_ = s.goal_distance;
       milestone_time_ = s.episode_time;
     }
-    const bool crossed = s.goal_distance >= 0 ||
-                         (s.ended && s.reason == env::Termination::goal_reached);
+    const bool crossed = !cfg.success_on_survival &&
+                         (s.goal_distance >= 0 ||
+                          (s.ended && s.reason == env::Termination::goal_reached));
     if (crossed) {
       rec_.crossing_time_s = s.episode_time;
       decide(Outcome::success, s.ended ? s.reason : env::Termination::none, s.episode_time, dt,
@@ -145,6 +148,7 @@ class EpisodeTracker {
 
  private:
   Outcome classify_time_out(const ProtocolConfig& cfg, double t_end) const {
+    if (cfg.success_on_survival) return Outcome::success;
     if (rec_.illegal_steps > 0) return Outcome::illegal_foothold;
     return t_end - milestone_time_ >= cfg.stuck_window_s ? Outcome::stuck : Outcome::slow;
   }
@@ -177,6 +181,7 @@ class EpisodeTracker {
     pelvis_sum_ += s.pelvis_acceleration;
     action_rate_sum_ += s.action_rate;
     torque_ratio_sum_ += s.torque_ratio;
+    velocity_error_sum_ += s.velocity_error;
   }
 
   void decide(Outcome o, env::Termination reason, double t, double dt, double mass) {
@@ -198,6 +203,7 @@ class EpisodeTracker {
       g.pelvis_acceleration = pelvis_sum_ / double(steps_);
       g.action_rate = action_rate_sum_ / double(steps_);
       g.torque_ratio = torque_ratio_sum_ / double(steps_);
+      rec_.velocity_error_m_s = velocity_error_sum_ / double(steps_);
     }
   }
 
@@ -212,7 +218,7 @@ class EpisodeTracker {
   bool has_touchdown_[2] = {false, false};
   double td_x_[2] = {0, 0}, td_y_[2] = {0, 0};
   double stride_sum_ = 0, energy_ = 0, pelvis_sum_ = 0, action_rate_sum_ = 0;
-  double torque_ratio_sum_ = 0;
+  double torque_ratio_sum_ = 0, velocity_error_sum_ = 0;
 };
 
 }  // namespace wmloco::eval

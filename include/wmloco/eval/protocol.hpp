@@ -99,7 +99,20 @@ struct ProtocolConfig {
   double stuck_window_s = 5;      ///< a time-out is `stuck` if no progress in this last window
   double stuck_progress_m = 0.25; ///< progress toward the goal line that resets the window [m]
   long max_steps = 0;  ///< safety bound on env steps (0 = derived from the episodes and limit)
+  /// the flat protocol: no goal line; an episode that reaches the time limit without falling
+  /// is a success, whatever distance it covered
+  bool success_on_survival = false;
 };
+
+/// The flat-ground protocol (with `env::flat_evaluation_config`): 50 episodes of 20 s, success
+/// = no fall until the limit, no foothold rules.
+inline ProtocolConfig flat_protocol() {
+  ProtocolConfig p;
+  p.time_limit_s = 20;
+  p.success_on_survival = true;
+  p.detect_illegal_foothold = false;
+  return p;
+}
 
 /// Throws `wmloco::Error` naming the first field out of range.
 inline void validate(const ProtocolConfig& c) {
@@ -151,6 +164,7 @@ struct EpisodeRecord {
   int illegal_steps_by_foot[2] = {0, 0};  ///< of those, the steps where the left / right foot
                                           ///< had an illegal point (both may in one step)
   double progress_m = nan;             ///< max goal_distance − first goal_distance [m]
+  double velocity_error_m_s = nan;     ///< mean over the steps of ‖c_xy − v_xy‖ [m/s]
   GaitEpisode gait;
 };
 

@@ -278,4 +278,51 @@ inline std::string gait_table_csv(const std::vector<CellSummary>& cells) {
   return out;
 }
 
+/// The flat protocol's summary (`ProtocolConfig::success_on_survival`): an episode survives when
+/// it reaches the time limit without a fall; velocity tracking is the mean over episodes of
+/// each episode's mean ‖c_xy − v_xy‖.
+struct FlatSummary {
+  int episodes = 0, survived = 0;
+  Interval wilson;  ///< 95 % Wilson interval on the no-fall rate
+  double velocity_error_mean = paper::nan, velocity_error_std = paper::nan;  ///< [m/s]
+  double no_fall_pct() const { return 100.0 * survived / episodes; }
+};
+
+/// Summarises flat-protocol episodes. \pre records is not empty
+inline FlatSummary summarize_flat(const std::vector<EpisodeRecord>& records) {
+  WMLOCO_REQUIRE(!records.empty(), "eval::summarize_flat: no episodes");
+  FlatSummary f;
+  f.episodes = int(records.size());
+  double sum = 0, sq = 0;
+  int counted = 0;
+  for (const auto& r : records) {
+    f.survived += r.outcome == Outcome::success;
+    if (!std::isfinite(r.velocity_error_m_s)) continue;
+    sum += r.velocity_error_m_s;
+    sq += r.velocity_error_m_s * r.velocity_error_m_s;
+    ++counted;
+  }
+  f.wilson = wilson_interval(f.survived, f.episodes);
+  if (counted > 0) {
+    f.velocity_error_mean = sum / counted;
+    f.velocity_error_std = std::sqrt(std::max(0.0, sq / counted - f.velocity_error_mean *
+                                                                      f.velocity_error_mean));
+  }
+  return f;
+}
+
+/// The flat protocol's table, with its bars (no-fall >= 95 %, tracking error <= 0.15 m/s).
+inline std::string flat_table_markdown(const FlatSummary& f, std::string_view label) {
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "| %.*s | episodes | no-fall %% [95 %% Wilson] | falls | velocity error [m/s] |\n"
+                "|---|---|---|---|---|\n"
+                "| ours | %d | %.1f [%.1f, %.1f] | %d | %.3f ± %.3f |\n"
+                "| bar | | >= 95 | | <= 0.15 |\n",
+                int(label.size()), label.data(), f.episodes, f.no_fall_pct(), 100 * f.wilson.lo,
+                100 * f.wilson.hi, f.episodes - f.survived, f.velocity_error_mean,
+                f.velocity_error_std);
+  return buf;
+}
+
 }  // namespace wmloco::eval

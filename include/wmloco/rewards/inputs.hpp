@@ -57,6 +57,8 @@ struct StepInputs {
   MatX<S> foot_projected_gravity;  ///< [6 × N] unit gravity in each foot (sole) frame
   MatX<S> foot_support_ratio;      ///< [2 × N] fraction of sole points supported by a surface
   MatX<S> foot_pos;                ///< [6 × N] world-frame foot positions (m)
+  MatX<S> foot_height;  ///< [2 × N] foot body origin above the terrain under it (m)
+  MatX<S> base_height;  ///< [1 × N] base (pelvis) origin above the terrain under it (m)
 
   // --- terrain zones, from the foot volume points V_foot (WM-LOCO §2.2) ---
   MatX<S> boundary_points;  ///< [1 × N] |V_foot ∩ Z_bdry| (count)
@@ -121,6 +123,8 @@ StepInputs<S> make_step_inputs(const InputSizes& sz) {
   in.foot_projected_gravity.row(5).setConstant(S(-1));
   in.foot_support_ratio = zero(2);
   in.foot_pos = zero(6);
+  in.foot_height = zero(2);
+  in.base_height = zero(1);
   in.boundary_points = zero(1);
   in.riser_points = zero(1);
   in.tread_ratio = zero(2 * sz.regions);
@@ -189,6 +193,8 @@ void require_inputs(const StepInputs<S>& in) {
   require_shape(in.foot_projected_gravity, 6, n, "foot_projected_gravity");
   require_shape(in.foot_support_ratio, 2, n, "foot_support_ratio");
   require_shape(in.foot_pos, 6, n, "foot_pos");
+  require_shape(in.foot_height, 2, n, "foot_height");
+  require_shape(in.base_height, 1, n, "base_height");
   require_shape(in.boundary_points, 1, n, "boundary_points");
   require_shape(in.riser_points, 1, n, "riser_points");
   require_shape(in.pillar_contacts, 1, n, "pillar_contacts");

@@ -29,6 +29,10 @@ struct ManagerConfig {
   /// Scan every term's output for NaN / ±Inf and throw `wmloco::Error` naming the term and the
   /// env (one pass over a [1 × N] row per term).
   bool check_finite = true;
+  /// Clip each step's total at zero before the termination term is added (legged_gym
+  /// `only_positive_rewards`): early in training, when penalties outweigh the positive terms,
+  /// an early fall would otherwise pay better than surviving. Off by default (the paper's).
+  bool only_positive = false;
 };
 
 /// Evaluates the present terms of a schedule and sums them: for env j,
@@ -93,6 +97,18 @@ class RewardManager {
     [&]<std::size_t... I>(std::index_sequence<I...>) {
       (evaluate_one<I>(in, scale, total), ...);
     }(std::make_index_sequence<num_terms>{});
+    if (cfg_.only_positive) {
+      const int t = row_of("termination");
+      if (t < 0) {
+        total = total.cwiseMax(S(0));
+      } else {
+        const S w = weights_[static_cast<std::size_t>(t)] * scale;
+        for (Index j = 0; j < envs_; ++j) {
+          const S end = w * values_(t, j);
+          total[j] = std::max(total[j] - end, S(0)) + end;
+        }
+      }
+    }
   }
 
   /// Resets the stateful terms and zeroes the episode sums of the envs in `mask` (read the sums

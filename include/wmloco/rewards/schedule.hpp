@@ -157,11 +157,35 @@ inline Schedule stones_schedule() {
            {"termination", -10.0}}};
 }
 
-/// The built-in schedule called `label` ("stairs" or "stones").
+/// Flat-ground walking: unitree_rl_gym's G1 `rewards.scales` (legged_gym/envs/g1/g1_config.py),
+/// term for term: tracking_lin_vel, tracking_ang_vel, lin_vel_z, ang_vel_xy, orientation,
+/// base_height, dof_acc, dof_vel, action_rate, dof_pos_limits, alive, hip_pos, contact_no_vel,
+/// feet_swing_height, contact. Its zero-weight rows (feet_air_time, collision) are absent.
+inline Schedule flat_schedule() {
+  return {"flat",
+          {{"tracking_lin_vel", 1.0},
+           {"tracking_ang_vel", 0.5},
+           {"alive", 0.15},
+           {"action_rate_walking_l2", -0.01},
+           {"hip_deviation", -1.0},
+           {"ang_vel_xy_l2", -0.05},
+           {"flat_orientation_l2", -1.0},
+           {"lin_vel_z_l2", -2.0},
+           {"joint_acc_l2", -2.5e-7},
+           {"joint_vel_l2", -1e-3},
+           {"joint_pos_limits", -5.0},
+           {"base_height_l2", -10.0},
+           {"gait_contact", 0.18},
+           {"feet_swing_height", -20.0},
+           {"contact_no_vel", -0.2}}};
+}
+
+/// The built-in schedule called `label` ("stairs", "stones" or "flat").
 inline Schedule builtin_schedule(std::string_view label) {
   if (label == "stairs") return stairs_schedule();
   if (label == "stones") return stones_schedule();
-  WMLOCO_REQUIRE(false, "unknown reward schedule '", label, "'; valid: stairs, stones");
+  if (label == "flat") return flat_schedule();
+  WMLOCO_REQUIRE(false, "unknown reward schedule '", label, "'; valid: stairs, stones, flat");
   return {};
 }
 

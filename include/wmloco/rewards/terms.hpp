@@ -14,7 +14,7 @@
 
 namespace wmloco::rewards {
 
-/// All 42 terms, in the order of the paper's table.
+/// The paper's 42 terms in the order of its table, then unitree_rl_gym's G1 gait terms.
 template <Scalar S>
 using AllTerms = std::tuple<
     // task tracking
@@ -39,7 +39,12 @@ using AllTerms = std::tuple<
     // joint safety
     JointPosLimits<S>, JointVelLimits<S>, TorqueLimits<S>, UndesiredContacts<S>,
     // soft landing / termination
-    BodyForceSoftCap<S>, Termination<S>>;
+    BodyForceSoftCap<S>, Termination<S>,
+    // unitree_rl_gym's flat-ground G1 gait (not in the paper's table)
+    BaseHeightL2<S>, GaitContact<S>, FeetSwingHeight<S>, ContactNoVel<S>>;
+
+/// Number of terms of the paper's table (the first entries of `AllTerms`).
+inline constexpr std::size_t num_paper_terms = 42;
 
 /// Number of terms in the table.
 inline constexpr std::size_t num_terms = std::tuple_size_v<AllTerms<double>>;

@@ -99,6 +99,8 @@ class Runner {
 
   agent::Model<S>& model() { return model_; }
   agent::Trainer<S>& trainer() { return trainer_; }
+  /// The AMP prior's motion library.
+  const amp::MotionLibrary& expert() const { return expert_; }
   std::int64_t iteration() const { return trainer_.iteration; }
   std::int64_t steps_per_iteration() const {
     return model_.cfg.ppo.steps_per_env * env_.num_envs();
@@ -129,6 +131,16 @@ class Runner {
 
   /// One iteration: collection, returns, update. Returns its log.
   IterationLog step() {
+    IterationLog log = collect();
+    learn(log);
+    return log;
+  }
+
+  /// The rollout of the latest `collect`, its returns computed (what `learn` trains on).
+  agent::Rollout<S>& rollout() { return rollout_; }
+
+  /// The first half of `step`: one rollout and its returns, with the log's collection fields.
+  IterationLog collect() {
     using clock = std::chrono::steady_clock;
     const auto t0 = clock::now();
     env::StepInfo<S> info;
@@ -151,19 +163,9 @@ class Runner {
       account(info, trainer_.reward, log, term_sum);  // before any reward scaling
     }
     agent::compute_returns(model_, trainer_, rollout_, view());
-    const auto t1 = clock::now();
-    {
-      const GemmThreads scope(cfg_.gemm_threads);
-      log.update = agent::update(model_, trainer_, rollout_,
-                                 model_.cfg.use_amp ? &expert_ : nullptr, env_.spec().control_dt);
-    }
-    const auto t2 = clock::now();
     env_steps_ += T * N;
-    log.iteration = trainer_.iteration;
-    log.total_iterations = cfg_.iterations;
     log.env_steps = env_steps_;
-    log.collection_s = std::chrono::duration<double>(t1 - t0).count();
-    log.learning_s = std::chrono::duration<double>(t2 - t1).count();
+    log.collection_s = std::chrono::duration<double>(clock::now() - t0).count();
     log.mean_return = mean(returns_);
     log.mean_episode_length = mean(lengths_);
     log.mean_terrain_level = level_sum_ / double(T * N);
@@ -173,6 +175,20 @@ class Runner {
       log.term_means[i] =
           log.episodes > 0 && i < term_sum.size() ? term_sum[i] / double(log.episodes) : 0;
     return log;
+  }
+
+  /// The second half of `step`: the update on the collected rollout, into `log`.
+  void learn(IterationLog& log) {
+    using clock = std::chrono::steady_clock;
+    const auto t1 = clock::now();
+    {
+      const GemmThreads scope(cfg_.gemm_threads);
+      log.update = agent::update(model_, trainer_, rollout_,
+                                 model_.cfg.use_amp ? &expert_ : nullptr, env_.spec().control_dt);
+    }
+    log.iteration = trainer_.iteration;
+    log.total_iterations = cfg_.iterations;
+    log.learning_s = std::chrono::duration<double>(clock::now() - t1).count();
   }
 
   /// Runs until `cfg.iterations`, the time budget or `stop` (e.g. set by SIGINT), checkpointing

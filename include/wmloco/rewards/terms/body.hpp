@@ -78,6 +78,17 @@ struct LinVelZL2 {
   }
 };
 
+/// Base height L2 (legged_gym `base_height`): (h − h*)², h the base origin above the terrain
+/// under it (m²).
+template <Scalar S>
+struct BaseHeightL2 {
+  static constexpr std::string_view name = "base_height_l2";
+  S target = S(0.78);  ///< h* (m), unitree_rl_gym G1 `base_height_target`
+  void evaluate(const StepInputs<S>& in, Eigen::Ref<RowVecX<S>> out) const {
+    out = (in.base_height.row(0).array() - target).square().matrix();
+  }
+};
+
 /// Joint torque L2: Σ_j τ_j² (N²·m²).
 template <Scalar S>
 struct JointTorqueL2 {

@@ -250,4 +250,54 @@ struct GaitSupportForcePhase {
   }
 };
 
+/// Gait contact (unitree_rl_gym G1 `contact`): Σ_f [contact_f = stance_f(t)], the number of feet
+/// whose contact state matches the clock (unitree's contact: vertical force > 1 N; here the
+/// task's contact flag). ∈ {0, 1, 2}.
+template <Scalar S>
+struct GaitContact {
+  static constexpr std::string_view name = "gait_contact";
+  GaitClock<S> clock{};
+  void evaluate(const StepInputs<S>& in, Eigen::Ref<RowVecX<S>> out) const {
+    for (Index j = 0; j < out.size(); ++j) {
+      S r = 0;
+      for (Index f = 0; f < 2; ++f)
+        r += (in.foot_contact(f, j) > S(0.5)) == clock.stance(in.episode_time(0, j), f) ? 1 : 0;
+      out[j] = r;
+    }
+  }
+};
+
+/// Feet swing height (unitree_rl_gym G1 `feet_swing_height`): Σ_f (1 − contact_f)·(h_f − h*)²,
+/// h_f the foot's height above the terrain under it (m²).
+template <Scalar S>
+struct FeetSwingHeight {
+  static constexpr std::string_view name = "feet_swing_height";
+  S target = S(0.08);  ///< h* (m), unitree_rl_gym's 0.08 for the ankle-roll link
+  void evaluate(const StepInputs<S>& in, Eigen::Ref<RowVecX<S>> out) const {
+    for (Index j = 0; j < out.size(); ++j) {
+      S r = 0;
+      for (Index f = 0; f < 2; ++f) {
+        const S e = in.foot_height(f, j) - target;
+        r += (S(1) - in.foot_contact(f, j)) * e * e;
+      }
+      out[j] = r;
+    }
+  }
+};
+
+/// Contact without velocity (unitree_rl_gym G1 `contact_no_vel`): Σ_f contact_f·‖v_f‖², the
+/// full 3-D foot velocity of feet in contact (m²/s²).
+template <Scalar S>
+struct ContactNoVel {
+  static constexpr std::string_view name = "contact_no_vel";
+  void evaluate(const StepInputs<S>& in, Eigen::Ref<RowVecX<S>> out) const {
+    for (Index j = 0; j < out.size(); ++j) {
+      S r = 0;
+      for (Index f = 0; f < 2; ++f)
+        r += in.foot_contact(f, j) * in.foot_vel.template block<3, 1>(3 * f, j).squaredNorm();
+      out[j] = r;
+    }
+  }
+};
+
 }  // namespace wmloco::rewards
