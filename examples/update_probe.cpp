@@ -28,7 +28,8 @@ constexpr const char* usage =
     "update_probe: the KL one update causes, split by loss and by parameter group\n"
     "  --config FILE|NAME  --set key=value  --warmup K  --seed S  --threads T  --smoke";
 
-// a tensor's group: its layer, i.e. its name without the last part ("actor.e0.l1.w" → "actor.e0.l1")
+// a tensor's group: its layer, i.e. its name without the last part ("actor.e0.l1.w" →
+// "actor.e0.l1")
 std::string group_of(const std::string& name) {
   const std::size_t dot = name.rfind('.');
   return dot == std::string::npos ? name : name.substr(0, dot);
@@ -42,8 +43,8 @@ int run(int argc, char** argv) {
   std::vector<std::string> switches;
   const bool go = examples::parse_command_line(
       argc, argv, s,
-      {{"--warmup", "probe.warmup"}, {"--seed", "seed"}, {"--threads", "env.threads"}},
-      switches, {"--smoke"}, usage);
+      {{"--warmup", "probe.warmup"}, {"--seed", "seed"}, {"--threads", "env.threads"}}, switches,
+      {"--smoke"}, usage);
   if (!go) return 0;
   if (examples::has(switches, "--smoke")) {
     examples::apply_smoke_sizes(s);
@@ -97,16 +98,17 @@ int run(int argc, char** argv) {
 
   std::printf("\nthe update from iteration %lld's rollout (lr before it %.2e)\n\n",
               static_cast<long long>(runner.trainer().iteration), lr0);
-  std::printf("| update | KL after it | mean minibatch KL | lr after it | action std |\n"
-              "|---|---|---|---|---|\n");
+  std::printf(
+      "| update | KL after it | mean minibatch KL | lr after it | action std |\n"
+      "|---|---|---|---|---|\n");
   agent::Model<float> configured = base_model;
   for (const auto& v : variants) {
     auto m = base_model;
     auto tr = restore(m);
     v.change(m.cfg.ppo, tr);
     const auto u = agent::update(m, tr, runner.rollout(), expert, dt);
-    std::printf("| %s | %.5f | %.5f | %.2e | %.4f |\n", v.name.c_str(), agent::rollout_kl(m, rollout, tape),
-                u.kl, u.learning_rate, u.action_std);
+    std::printf("| %s | %.5f | %.5f | %.2e | %.4f |\n", v.name.c_str(),
+                agent::rollout_kl(m, rollout, tape), u.kl, u.learning_rate, u.action_std);
     if (v.name == "as configured") configured = m;
   }
 

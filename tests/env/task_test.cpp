@@ -638,6 +638,8 @@ TEST_CASE("reset poses: q0 scaled per joint within the range, exactly q0 by defa
 TEST_CASE("the flat evaluation config: one flat tile, 20 s, drawn commands, no goal line",
           "[env]") {
   env::Config c = small_config(4);
+  c.terrain.world.levels.num_rows = 1;  // as the flat training configuration has it
+  c.terrain.curriculum.num_levels = 1;
   const env::Config e = env::flat_evaluation_config(c, 3);
   CHECK(e.evaluation);
   CHECK_FALSE(e.terrain.grid);

@@ -269,6 +269,8 @@ inline Config evaluation_config(terrain::Tier tier, terrain::TerrainClass cls, C
 /// legged_gym-style commands — forward 0.3–1.0 m/s, lateral ±0.3 m/s, yaw rate ±0.5 rad/s drawn
 /// (not heading-driven), resampled every 10 s, never standing — and the flat schedule.
 inline Config flat_evaluation_config(Config base, std::uint64_t seed = 0) {
+  // a flat tile is the same at every level; the tier's row must exist in the generator's grid
+  base.terrain.world.levels.num_rows = terrain::LevelConfig<double>{}.num_rows;
   base = evaluation_config(terrain::Tier::easy, terrain::TerrainClass::flat, std::move(base),
                            seed);
   base.termination.episode_length = 20.0;

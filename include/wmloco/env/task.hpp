@@ -25,6 +25,7 @@
 #include <cmath>
 #include <cstdint>
 #include <iostream>
+#include <numbers>
 #include <span>
 #include <string>
 #include <vector>
@@ -949,8 +950,8 @@ class LocomotionTask {
         f.segment(2 * j_ + 6, j_) = action_.col(e);
         if (o.gait_phase) {
           const double phi = gait_clock_.phase(double(steps_[static_cast<std::size_t>(e)]) * dt_, 0);
-          f(3 * j_ + 6) = std::sin(2 * M_PI * phi);
-          f(3 * j_ + 7) = std::cos(2 * M_PI * phi);
+          f(3 * j_ + 6) = std::sin(2 * std::numbers::pi * phi);
+          f(3 * j_ + 7) = std::cos(2 * std::numbers::pi * phi);
         }
         if (noisy) add_noise(e, f);
         obs.command.col(e) = command_.col(e).cwiseProduct(o.command).template cast<S>();

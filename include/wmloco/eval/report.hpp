@@ -3,6 +3,7 @@
 /// (success % per terrain × tier per method, Wilson 95 % intervals, failure breakdown) and
 /// Table stairs-gait, each as Markdown and as CSV, with the paper's numbers beside ours.
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
