@@ -24,4 +24,6 @@ foreach(source ${example_sources})
   get_filename_component(name ${source} NAME_WE)
   wmloco_add_example(${name})
 endforeach()
+# the named flat-ground configuration's path: blind agent, flat schedule, flat protocol
+wmloco_add_smoke_test(train.flat train --config flat)
 include(${CMAKE_CURRENT_SOURCE_DIR}/mujoco.cmake)

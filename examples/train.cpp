@@ -161,7 +161,7 @@ int run(int argc, char** argv) {
              resume = examples::has(switches, "--resume");
   if (smoke) {  // seconds, not minutes: tiny everything, a temporary run directory per backend
     examples::apply_smoke_sizes(s);
-    c.train.run_dir = examples::fresh_smoke_dir("train_" + c.backend);
+    c.train.run_dir = examples::fresh_smoke_dir("train_" + c.backend + "_" + c.terrain);
   }
   examples::resolve_terrain(c);
   return examples::with_backend(c, [&]<class Sim>(std::type_identity<Sim>) {
