@@ -26,4 +26,16 @@ foreach(source ${example_sources})
 endforeach()
 # the named flat-ground configuration's path: blind agent, flat schedule, flat protocol
 wmloco_add_smoke_test(train.flat train --config flat)
+# the shipped walking policy still walks with this code: the flat protocol's bars, in full
+if(BUILD_TESTING AND WMLOCO_BUILD_TESTS)
+  add_test(NAME example.evaluate.pretrained_g1_flat_ppo
+           COMMAND evaluate --pretrained g1_flat_ppo --out pretrained_g1_flat_ppo
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(example.evaluate.pretrained_g1_flat_ppo PROPERTIES LABELS "example"
+    PASS_REGULAR_EXPRESSION "flat bars [^\n]*: met")
+  add_test(NAME example.evaluate.pretrained_unknown_lists_shipped
+           COMMAND evaluate --pretrained no_such_policy)
+  set_tests_properties(example.evaluate.pretrained_unknown_lists_shipped PROPERTIES
+    LABELS "example" PASS_REGULAR_EXPRESSION "not a shipped policy; shipped:[^\n]* g1_flat_ppo")
+endif()
 include(${CMAKE_CURRENT_SOURCE_DIR}/mujoco.cmake)

@@ -1,10 +1,10 @@
 // The inference-only agent in a 50 Hz control loop: the path a user copies onto the robot. Here
 // the robot is the reference stepper (1 env, the evaluation configuration on an easy-stairs
-// tile); on hardware the task's observations come from the robot's state estimator and depth
+// tile, or the flat protocol's for a flat-ground policy); on hardware the task's observations come from the robot's state estimator and depth
 // camera, and the actions go to the joint PD controllers. Prints the latency of the policy call
 // and of the whole control step (percentiles in µs, share of the 20 ms budget) and the weights.
 //
-//   deploy [--run-dir DIR] [--steps 500] [--config FILE] [--set key=value ...] [--smoke]
+//   deploy [--run-dir DIR | --pretrained NAME] [--steps 500] [--config FILE] [--set key=value ...] [--smoke]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -20,7 +20,8 @@ namespace {
 
 constexpr const char* usage =
     "deploy: the inference-only policy in a 50 Hz loop on the reference stepper, with latency\n"
-    "  --run-dir DIR (a train run; without it: freshly initialised weights)  --steps N\n"
+    "  --run-dir DIR (a train run; without it: freshly initialised weights)\n"
+    "  --pretrained NAME (a shipped policy, models/pretrained/<name>)  --steps N\n"
     "  --config FILE  --set key=value  --smoke";
 
 // nearest-rank percentile of sorted samples
@@ -42,21 +43,30 @@ int run(int argc, char** argv) {
   long steps = 500;
   s.add("deploy.steps", steps, "control steps to run");
 
+  std::string pretrained;
+  s.add("deploy.pretrained", pretrained, "a shipped policy (models/pretrained/<name>)");
+
   // a run's resolved configuration first (the architecture must match its checkpoint)
-  const std::string run_dir = examples::load_run_config(argc, argv, s);
+  const auto source = examples::load_run_config(argc, argv, s);
+  const std::string& run_dir = source.dir;
   std::vector<std::string> switches;
   if (!examples::parse_command_line(argc, argv, s,
-                                    {{"--run-dir", "train.run_dir"}, {"--steps", "deploy.steps"}},
+                                    {{"--run-dir", "train.run_dir"},
+                                     {"--pretrained", "deploy.pretrained"},
+                                     {"--steps", "deploy.steps"}},
                                     switches, {"--smoke"}, usage))
     return 0;
+  examples::check_pretrained(source, c.terrain, "reference");
   const bool smoke = examples::has(switches, "--smoke");
   if (smoke) steps = 50;
   WMLOCO_REQUIRE(steps >= 1, "deploy.steps must be >= 1, got ", steps);
 
   // one robot, one thread for everything: the robot's computer runs the loop alone
   Eigen::setNbThreads(1);
-  env::Config e =
-      env::evaluation_config(terrain::Tier::easy, terrain::TerrainClass::stairs, c.env, c.env.seed);
+  env::Config e = c.terrain == "flat" ? env::flat_evaluation_config(c.env, c.env.seed)
+                                      : env::evaluation_config(terrain::Tier::easy,
+                                                               terrain::TerrainClass::stairs,
+                                                               c.env, c.env.seed);
   e.num_envs = 1;
   e.threads = 1;
   c.sim_threads = 1;
@@ -87,7 +97,7 @@ int run(int argc, char** argv) {
   const auto us = [](clock::time_point a0, clock::time_point a1) {
     return std::chrono::duration<double, std::micro>(a1 - a0).count();
   };
-  long episodes = 0;
+  long falls = 0, time_outs = 0;
   for (long k = 0; k < steps; ++k) {
     const auto t0 = clock::now();
     policy.act(obs, actions);  // observations -> joint position targets
@@ -98,7 +108,7 @@ int run(int argc, char** argv) {
     step_us.push_back(us(t0, t2));
     if (info.terminated[0] || info.truncated[0]) {  // the env restarted: forget the memory
       policy.reset({0});
-      ++episodes;
+      ++(info.terminated[0] ? falls : time_outs);
     }
   }
 
@@ -107,8 +117,8 @@ int run(int argc, char** argv) {
   for (const auto& t : model.arena.entries())
     if (t.name.rfind("critic", 0) == 0) critic += t.rows * t.cols;
   const auto bytes = model.arena.size() * Index(sizeof(float));
-  std::printf("%ld control steps at %.0f Hz (%ld episode ends), %s\n", steps,
-              1 / task.spec().control_dt, episodes, agent::name_of(c.agent.method));
+  std::printf("%ld control steps at %.0f Hz (episode ends: %ld terminated, %ld timed out), %s\n",
+              steps, 1 / task.spec().control_dt, falls, time_outs, agent::name_of(c.agent.method));
   print_latency("policy call", policy_us, budget_us);
   print_latency("control step", step_us, budget_us);
   std::printf(

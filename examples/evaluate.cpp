@@ -1,12 +1,13 @@
 // Evaluates a trained run with the paper's protocol (Section 3): for each requested terrain and
 // tier, held-out terrain seeds, no pushes, no randomisation, >= 50 episodes of 45 s each, with the
 // deterministic inference-only policy. Writes Table main and Table stairs-gait (Markdown + CSV)
-// into DIR/eval/ and prints them beside the paper's numbers. Runs on the run's simulator
-// (backend), or the one --backend names.
+// into DIR/eval/ (or --out) and prints them beside the paper's numbers. Runs on the run's
+// simulator (backend), or the one --backend names. --pretrained evaluates a shipped policy.
 //
-//   evaluate --run-dir DIR [--terrain stairs|gap|stones|all|flat] [--tier easy|medium|hard|all]
-//            [--episodes 50] [--envs N] [--backend reference|mujoco] [--config FILE]
-//            [--set key=value ...] [--smoke]
+//   evaluate --run-dir DIR | --pretrained NAME [--terrain stairs|gap|stones|all|flat]
+//            [--tier easy|medium|hard|all] [--episodes 50] [--envs N]
+//            [--backend reference|mujoco] [--out DIR] [--config FILE] [--set key=value ...]
+//            [--smoke]
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -22,7 +23,8 @@ namespace {
 
 constexpr const char* usage =
     "evaluate: the paper's evaluation protocol on a trained run's checkpoint\n"
-    "  --run-dir DIR  --terrain stairs|gap|stones|all|flat  --tier easy|medium|hard|all\n"
+    "  --run-dir DIR | --pretrained NAME (models/pretrained/<name>)  --out DIR\n"
+    "  --terrain stairs|gap|stones|all|flat  --tier easy|medium|hard|all\n"
     "  --episodes N (>= 50)  --envs N  --backend reference|mujoco (mujoco: when built with it)\n"
     "  --config FILE  --set key=value  --smoke";
 
@@ -108,10 +110,18 @@ int run(int argc, char** argv) {
   s.add("eval.illegal_needs_contact", protocol.illegal_needs_contact,
         "count a foot's illegal points only while it is in contact");
 
-  const std::string run_dir = examples::load_run_config(argc, argv, s);
+  std::string pretrained;
+  s.add("eval.pretrained", pretrained, "a shipped policy (models/pretrained/<name>) instead of a run");
+  std::string out_dir;
+  s.add("eval.out", out_dir,
+        "output directory (empty: DIR/eval; with --pretrained: eval_<name>/ here)");
+
+  const auto source = examples::load_run_config(argc, argv, s);
   std::vector<std::string> switches;
   const bool go = examples::parse_command_line(argc, argv, s,
                                                {{"--run-dir", "train.run_dir"},
+                                                {"--pretrained", "eval.pretrained"},
+                                                {"--out", "eval.out"},
                                                 {"--terrain", "eval.terrain"},
                                                 {"--tier", "eval.tier"},
                                                 {"--episodes", "eval.episodes"},
@@ -120,13 +130,20 @@ int run(int argc, char** argv) {
                                                switches, {"--smoke"}, usage);
   if (!go) return 0;
   const bool smoke = examples::has(switches, "--smoke");
-  WMLOCO_REQUIRE(smoke || !run_dir.empty(),
-                 "--run-dir DIR is required (the directory train wrote: config.cfg and "
-                 "checkpoint/)");
+  WMLOCO_REQUIRE(smoke || !source.dir.empty(),
+                 "--run-dir DIR (the directory train wrote: config.cfg and checkpoint/) or "
+                 "--pretrained NAME is required");
+  const bool flat_run = c.terrain == "flat";
+  examples::check_pretrained(source, c.terrain, c.backend);
+  WMLOCO_REQUIRE(!flat_run || terrain_choice == "run" || terrain_choice == "flat",
+                 "--terrain ", terrain_choice, ": the policy was trained with terrain = flat "
+                 "(blind, no depth camera); evaluate it with --terrain flat");
   WMLOCO_REQUIRE(envs >= 0, "eval.envs must be >= 0, got ", envs);
 
   protocol.episodes = episodes;
-  std::string dir = c.train.run_dir;
+  std::string dir = source.dir;
+  if (out_dir.empty())
+    out_dir = source.pretrained.empty() ? dir + "/eval" : "eval_" + source.pretrained;
   if (smoke) {  // seconds: a tiny untrained model through the save/load path, 2 short episodes
     examples::apply_smoke_sizes(s);
     terrain_choice = "stairs";
@@ -136,6 +153,7 @@ int run(int argc, char** argv) {
     protocol.time_limit_s = 1.0;
     envs = 2;
     dir = examples::fresh_smoke_dir("evaluate_" + c.backend);  // one per backend: ctest -j
+    out_dir = dir + "/eval";
   }
   eval::validate(protocol);
   examples::resolve_terrain(c);
@@ -147,7 +165,7 @@ int run(int argc, char** argv) {
 
   WMLOCO_REQUIRE(smoke || std::filesystem::exists(checkpoint + "/state.json"), "no checkpoint in '",
                  checkpoint, "' (train writes it every train.save_interval iterations)");
-  if ((terrain_choice == "run" && c.terrain == "flat") || terrain_choice == "flat") {
+  if (flat_run || terrain_choice == "flat") {
     eval::ProtocolConfig flat = eval::flat_protocol();
     flat.episodes = protocol.episodes;
     flat.smoke = protocol.smoke;
@@ -164,11 +182,14 @@ int run(int argc, char** argv) {
                 << " episodes of " << flat.time_limit_s << " s\n";
       return examples::evaluate_flat<Sim>(c, model, flat, n);
     });
-    const std::string out = dir + "/eval";
+    const std::string& out = out_dir;
     std::filesystem::create_directories(out);
     const auto md = eval::flat_table_markdown(summary, "flat, " + c.backend);
     write(out + "/flat_" + c.backend + ".md", md);
-    std::cout << "\n" << md << "\nwritten: " << out << "/flat_" << c.backend << ".md\n";
+    std::cout << "\n" << md << "\nflat bars (no-fall >= " << eval::flat_no_fall_bar_pct
+              << " %, velocity error <= " << eval::flat_velocity_error_bar_m_s
+              << " m/s): " << (eval::flat_bars_met(summary) ? "met" : "not met") << "\nwritten: "
+              << out << "/flat_" << c.backend << ".md\n";
     if (smoke) std::filesystem::remove_all(dir);
     return 0;
   }
@@ -176,7 +197,7 @@ int run(int argc, char** argv) {
     return evaluate_cells<Sim>(c, protocol, classes, tiers, envs, checkpoint, smoke);
   });
 
-  const std::string out = dir + "/eval";
+  const std::string& out = out_dir;
   std::filesystem::create_directories(out);
   const auto main_md = eval::main_table_markdown(cells);
   const auto gait_md = eval::gait_table_markdown(cells);

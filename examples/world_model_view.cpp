@@ -86,7 +86,7 @@ int run(int argc, char** argv) {
   s.add("view.out", out_dir, "output directory (empty: DIR/world_model_view)");
 
   // the run's configuration, as train wrote it, then the command line over it
-  std::string run_dir = examples::load_run_config(argc, argv, s);
+  std::string run_dir = examples::load_run_config(argc, argv, s).dir;
   std::vector<std::string> switches;
   if (!examples::parse_command_line(argc, argv, s,
                                     {{"--run-dir", "train.run_dir"},

@@ -31,7 +31,7 @@ inline void add_agent_settings(train::Settings& s, agent::Config& a) {
         a.method = v == "ppo" ? agent::Method::ppo : agent::Method::wmloco;
       },
       [&a] { return std::string(agent::name_of(a.method)); }, "which agent");
-  s.add("seed", a.seed, "seed of the agent, the trainer and (via env.seed) the envs");
+  s.add("seed", a.seed, "seed of the agent and the trainer (the envs draw from env.seed)");
   s.add("agent.world_model_coef", a.world_model_coef, "weight of L_WM in the joint objective");
   s.add("agent.detach_features", a.detach_features, "stop PPO gradients into the RSSM (WMP)");
   s.add("agent.value_trains_encoders", a.value_trains_encoders,

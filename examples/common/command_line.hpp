@@ -5,6 +5,7 @@
 // (depth_view, terrain_gallery) do not compile the whole library.
 #include <exception>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <string>
 #include <utility>
@@ -101,25 +102,94 @@ inline bool on_command_line(int argc, char** argv, const std::string& arg) {
   return false;
 }
 
+/// The policies shipped with the library: models/pretrained/<name>/, each a run directory
+/// (config.cfg, checkpoint/) with its evaluation tables and provenance in README.md.
+inline std::filesystem::path pretrained_root() {
+  return std::filesystem::path(WMLOCO_SOURCE_DIR) / "models" / "pretrained";
+}
+
+/// The run directory of the shipped policy `name`; an unknown name lists the shipped ones.
+inline std::string pretrained_dir(const std::string& name) {
+  namespace fs = std::filesystem;
+  const fs::path dir = pretrained_root() / name;
+  if (!name.empty() && name.find('/') == std::string::npos && fs::exists(dir / "config.cfg"))
+    return dir.string();
+  std::string names;
+  if (fs::is_directory(pretrained_root()))
+    for (const auto& d : fs::directory_iterator(pretrained_root()))
+      if (fs::exists(d.path() / "config.cfg")) names += " " + d.path().filename().string();
+  WMLOCO_REQUIRE(false, "--pretrained ", name, ": not a shipped policy; shipped:",
+                 names.empty() ? " (none)" : names);
+  return {};
+}
+
+/// The value of `key` in a settings file (`key = value` lines), or "" when it is absent.
+inline std::string setting_in_file(const std::string& path, const std::string& key) {
+  std::ifstream f(path);
+  std::string line;
+  while (std::getline(f, line)) {
+    const auto eq = line.find('=');
+    if (line.empty() || line[0] == '#' || eq == std::string::npos) continue;
+    auto trim = [](std::string v) {
+      v.erase(0, v.find_first_not_of(" \t"));
+      v.erase(v.find_last_not_of(" \t\r") + 1);
+      return v;
+    };
+    if (trim(line.substr(0, eq)) == key) return trim(line.substr(eq + 1));
+  }
+  return "";
+}
+
+/// Where a program's trained policy comes from: `--run-dir DIR` (a train run) or
+/// `--pretrained NAME` (a shipped policy, read-only).
+struct PolicySource {
+  std::string dir;         ///< the run directory ("" without either flag or under --smoke)
+  std::string pretrained;  ///< the shipped policy's name ("" for a run directory)
+};
+
 /// A train run's saved configuration, loaded before the command line is applied so that the
-/// command line overrides it: with `--run-dir DIR` (and no --smoke, which makes its own run),
-/// loads DIR/config.cfg into `s`; a DIR without one needs `--config FILE` with the run's
-/// settings. Returns DIR, or "" without --run-dir or under --smoke.
-inline std::string load_run_config(int argc, char** argv, train::Settings& s) {
-  if (on_command_line(argc, argv, "--smoke")) return "";
-  std::string dir;
-  for (int i = 1; i + 1 < argc; ++i)
-    if (std::string(argv[i]) == "--run-dir") dir = argv[++i];
-  if (dir.empty()) return dir;
-  WMLOCO_REQUIRE(std::filesystem::is_directory(dir), "run directory '", dir, "' does not exist");
-  const std::string cfg = dir + "/config.cfg";
+/// command line overrides it: with `--run-dir DIR` or `--pretrained NAME` (and no --smoke, which
+/// makes its own run), loads the run's config.cfg into `s`; a DIR without one needs
+/// `--config FILE` with the run's settings.
+inline PolicySource load_run_config(int argc, char** argv, train::Settings& s) {
+  if (on_command_line(argc, argv, "--smoke")) return {};
+  PolicySource src;
+  for (int i = 1; i + 1 < argc; ++i) {
+    if (std::string(argv[i]) == "--run-dir") src.dir = argv[++i];
+    else if (std::string(argv[i]) == "--pretrained") src.pretrained = argv[++i];
+  }
+  if (!src.pretrained.empty()) {
+    WMLOCO_REQUIRE(src.dir.empty(), "--run-dir and --pretrained name two policies: pass one");
+    src.dir = pretrained_dir(src.pretrained);
+  }
+  if (src.dir.empty()) return src;
+  WMLOCO_REQUIRE(std::filesystem::is_directory(src.dir), "run directory '", src.dir,
+                 "' does not exist");
+  const std::string cfg = src.dir + "/config.cfg";
   if (std::filesystem::exists(cfg))
     s.load_file(cfg);
   else
     WMLOCO_REQUIRE(on_command_line(argc, argv, "--config"), "no '", cfg,
                    "' (written by train): is it a train run directory? Otherwise pass --config "
                    "FILE with the run's settings");
-  return dir;
+  return src;
+}
+
+/// A shipped policy runs only where it was trained to: a `terrain` other than its own is an
+/// error that names the field; another `backend` is a sim-to-sim run, said so.
+inline void check_pretrained(const PolicySource& src, const std::string& terrain,
+                             const std::string& backend) {
+  if (src.pretrained.empty()) return;
+  const std::string cfg = src.dir + "/config.cfg";
+  const std::string trained_terrain = setting_in_file(cfg, "terrain");
+  WMLOCO_REQUIRE(terrain == trained_terrain, "--pretrained ", src.pretrained,
+                 ": trained with terrain = ", trained_terrain, ", asked for terrain = ", terrain,
+                 " (field 'terrain' of ", cfg, ")");
+  const std::string trained_backend = setting_in_file(cfg, "backend");
+  if (backend != trained_backend)
+    std::cout << "note: --pretrained " << src.pretrained << " was trained with backend = "
+              << trained_backend << ", runs on backend = " << backend
+              << " (sim-to-sim, no retraining)\n";
 }
 
 /// A fresh (emptied) temporary directory for the --smoke run `name`.

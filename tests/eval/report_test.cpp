@@ -166,5 +166,22 @@ TEST_CASE("the flat summary: no-fall rate with its Wilson interval, mean trackin
   const std::string md = flat_table_markdown(f, "flat, reference");
   CHECK_THAT(md, Catch::Contains("| ours | 50 | 96.0 ["));
   CHECK_THAT(md, Catch::Contains("| 2 | 0.150 ± 0.050 |"));
+  CHECK_THAT(md, Catch::Contains("| bar | | >= 95 | | <= 0.15 |"));
   CHECK_THROWS_AS(summarize_flat({}), Error);
+}
+
+TEST_CASE("the flat bars: no-fall >= 95 % and a tracking error <= 0.15 m/s, both needed",
+          "[eval]") {
+  FlatSummary f;
+  f.episodes = 100;
+  f.survived = 95;
+  f.velocity_error_mean = 0.15;
+  CHECK(flat_bars_met(f));
+  f.survived = 94;
+  CHECK_FALSE(flat_bars_met(f));
+  f.survived = 100;
+  f.velocity_error_mean = 0.151;
+  CHECK_FALSE(flat_bars_met(f));
+  f.velocity_error_mean = paper::nan;  // no episode measured the error
+  CHECK_FALSE(flat_bars_met(f));
 }

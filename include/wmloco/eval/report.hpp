@@ -312,17 +312,24 @@ inline FlatSummary summarize_flat(const std::vector<EpisodeRecord>& records) {
   return f;
 }
 
-/// The flat protocol's table, with its bars (no-fall >= 95 %, tracking error <= 0.15 m/s).
+/// The flat protocol's bars: no-fall >= 95 % and a mean tracking error <= 0.15 m/s.
+inline constexpr double flat_no_fall_bar_pct = 95, flat_velocity_error_bar_m_s = 0.15;
+inline bool flat_bars_met(const FlatSummary& f) {
+  return f.no_fall_pct() >= flat_no_fall_bar_pct &&
+         f.velocity_error_mean <= flat_velocity_error_bar_m_s;  // false for a NaN error
+}
+
+/// The flat protocol's table, with its bars.
 inline std::string flat_table_markdown(const FlatSummary& f, std::string_view label) {
   char buf[512];
   std::snprintf(buf, sizeof buf,
                 "| %.*s | episodes | no-fall %% [95 %% Wilson] | falls | velocity error [m/s] |\n"
                 "|---|---|---|---|---|\n"
                 "| ours | %d | %.1f [%.1f, %.1f] | %d | %.3f ± %.3f |\n"
-                "| bar | | >= 95 | | <= 0.15 |\n",
+                "| bar | | >= %.0f | | <= %.2f |\n",
                 int(label.size()), label.data(), f.episodes, f.no_fall_pct(), 100 * f.wilson.lo,
                 100 * f.wilson.hi, f.episodes - f.survived, f.velocity_error_mean,
-                f.velocity_error_std);
+                f.velocity_error_std, flat_no_fall_bar_pct, flat_velocity_error_bar_m_s);
   return buf;
 }
 
