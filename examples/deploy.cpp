@@ -1,10 +1,12 @@
 // The inference-only agent in a 50 Hz control loop: the path a user copies onto the robot. Here
 // the robot is the reference stepper (1 env, the evaluation configuration on an easy-stairs
-// tile, or the flat protocol's for a flat-ground policy); on hardware the task's observations come from the robot's state estimator and depth
-// camera, and the actions go to the joint PD controllers. Prints the latency of the policy call
-// and of the whole control step (percentiles in µs, share of the 20 ms budget) and the weights.
+// tile, or the flat protocol's for a flat-ground policy); on hardware the task's observations come
+// from the robot's state estimator and depth camera, and the actions go to the joint PD
+// controllers. Prints the latency of the policy call and of the whole control step (percentiles in
+// µs, share of the 20 ms budget) and the weights.
 //
-//   deploy [--run-dir DIR | --pretrained NAME] [--steps 500] [--config FILE] [--set key=value ...] [--smoke]
+//   deploy [--run-dir DIR | --pretrained NAME] [--steps 500] [--config FILE] [--set key=value ...]
+//   [--smoke]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -63,10 +65,10 @@ int run(int argc, char** argv) {
 
   // one robot, one thread for everything: the robot's computer runs the loop alone
   Eigen::setNbThreads(1);
-  env::Config e = c.terrain == "flat" ? env::flat_evaluation_config(c.env, c.env.seed)
-                                      : env::evaluation_config(terrain::Tier::easy,
-                                                               terrain::TerrainClass::stairs,
-                                                               c.env, c.env.seed);
+  env::Config e = c.terrain == "flat"
+                      ? env::flat_evaluation_config(c.env, c.env.seed)
+                      : env::evaluation_config(terrain::Tier::easy, terrain::TerrainClass::stairs,
+                                               c.env, c.env.seed);
   e.num_envs = 1;
   e.threads = 1;
   c.sim_threads = 1;

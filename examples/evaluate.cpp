@@ -111,7 +111,8 @@ int run(int argc, char** argv) {
         "count a foot's illegal points only while it is in contact");
 
   std::string pretrained;
-  s.add("eval.pretrained", pretrained, "a shipped policy (models/pretrained/<name>) instead of a run");
+  s.add("eval.pretrained", pretrained,
+        "a shipped policy (models/pretrained/<name>) instead of a run");
   std::string out_dir;
   s.add("eval.out", out_dir,
         "output directory (empty: DIR/eval; with --pretrained: eval_<name>/ here)");
@@ -135,8 +136,9 @@ int run(int argc, char** argv) {
                  "--pretrained NAME is required");
   const bool flat_run = c.terrain == "flat";
   examples::check_pretrained(source, c.terrain, c.backend);
-  WMLOCO_REQUIRE(!flat_run || terrain_choice == "run" || terrain_choice == "flat",
-                 "--terrain ", terrain_choice, ": the policy was trained with terrain = flat "
+  WMLOCO_REQUIRE(!flat_run || terrain_choice == "run" || terrain_choice == "flat", "--terrain ",
+                 terrain_choice,
+                 ": the policy was trained with terrain = flat "
                  "(blind, no depth camera); evaluate it with --terrain flat");
   WMLOCO_REQUIRE(envs >= 0, "eval.envs must be >= 0, got ", envs);
 
@@ -186,10 +188,11 @@ int run(int argc, char** argv) {
     std::filesystem::create_directories(out);
     const auto md = eval::flat_table_markdown(summary, "flat, " + c.backend);
     write(out + "/flat_" + c.backend + ".md", md);
-    std::cout << "\n" << md << "\nflat bars (no-fall >= " << eval::flat_no_fall_bar_pct
+    std::cout << "\n"
+              << md << "\nflat bars (no-fall >= " << eval::flat_no_fall_bar_pct
               << " %, velocity error <= " << eval::flat_velocity_error_bar_m_s
-              << " m/s): " << (eval::flat_bars_met(summary) ? "met" : "not met") << "\nwritten: "
-              << out << "/flat_" << c.backend << ".md\n";
+              << " m/s): " << (eval::flat_bars_met(summary) ? "met" : "not met")
+              << "\nwritten: " << out << "/flat_" << c.backend << ".md\n";
     if (smoke) std::filesystem::remove_all(dir);
     return 0;
   }

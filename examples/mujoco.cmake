@@ -1,9 +1,9 @@
-# The programs that run on MuJoCo link it when it is found: bind_mujoco, train and evaluate with
-# --backend mujoco, and gym_train's MuJoCo v4 tasks (without MuJoCo, bind_mujoco builds as a stub that
-# prints a skip note and --backend mujoco is an error that says so). Included by
-# examples/CMakeLists.txt.
+# The programs that run on MuJoCo link it when it is found: bind_mujoco, train, evaluate and
+# rollout_view with --backend mujoco, and gym_train's MuJoCo v4 tasks (without MuJoCo,
+# bind_mujoco builds as a stub that prints a skip note and --backend mujoco is an error that says
+# so). Included by examples/CMakeLists.txt.
 if(TARGET mujoco::mujoco)
-  foreach(program bind_mujoco train evaluate gym_train)
+  foreach(program bind_mujoco train evaluate gym_train rollout_view)
     if(TARGET ${program})
       target_link_libraries(${program} PRIVATE mujoco::mujoco)
       target_compile_definitions(${program} PRIVATE WMLOCO_HAVE_MUJOCO=1)

@@ -27,8 +27,10 @@ inline std::string config_file(const std::string& arg) {
   if (fs::is_directory(shipped))
     for (const auto& f : fs::directory_iterator(shipped))
       if (f.path().extension() == ".cfg") names += " " + f.path().stem().string();
-  WMLOCO_REQUIRE(false, "--config ", arg, ": no such file, and not a shipped configuration; "
-                 "shipped:", names.empty() ? " (none)" : names);
+  WMLOCO_REQUIRE(false, "--config ", arg,
+                 ": no such file, and not a shipped configuration; "
+                 "shipped:",
+                 names.empty() ? " (none)" : names);
   return {};
 }
 
@@ -118,8 +120,8 @@ inline std::string pretrained_dir(const std::string& name) {
   if (fs::is_directory(pretrained_root()))
     for (const auto& d : fs::directory_iterator(pretrained_root()))
       if (fs::exists(d.path() / "config.cfg")) names += " " + d.path().filename().string();
-  WMLOCO_REQUIRE(false, "--pretrained ", name, ": not a shipped policy; shipped:",
-                 names.empty() ? " (none)" : names);
+  WMLOCO_REQUIRE(false, "--pretrained ", name,
+                 ": not a shipped policy; shipped:", names.empty() ? " (none)" : names);
   return {};
 }
 
@@ -155,8 +157,10 @@ inline PolicySource load_run_config(int argc, char** argv, train::Settings& s) {
   if (on_command_line(argc, argv, "--smoke")) return {};
   PolicySource src;
   for (int i = 1; i + 1 < argc; ++i) {
-    if (std::string(argv[i]) == "--run-dir") src.dir = argv[++i];
-    else if (std::string(argv[i]) == "--pretrained") src.pretrained = argv[++i];
+    if (std::string(argv[i]) == "--run-dir")
+      src.dir = argv[++i];
+    else if (std::string(argv[i]) == "--pretrained")
+      src.pretrained = argv[++i];
   }
   if (!src.pretrained.empty()) {
     WMLOCO_REQUIRE(src.dir.empty(), "--run-dir and --pretrained name two policies: pass one");
@@ -187,9 +191,9 @@ inline void check_pretrained(const PolicySource& src, const std::string& terrain
                  " (field 'terrain' of ", cfg, ")");
   const std::string trained_backend = setting_in_file(cfg, "backend");
   if (backend != trained_backend)
-    std::cout << "note: --pretrained " << src.pretrained << " was trained with backend = "
-              << trained_backend << ", runs on backend = " << backend
-              << " (sim-to-sim, no retraining)\n";
+    std::cout << "note: --pretrained " << src.pretrained
+              << " was trained with backend = " << trained_backend
+              << ", runs on backend = " << backend << " (sim-to-sim, no retraining)\n";
 }
 
 /// A fresh (emptied) temporary directory for the --smoke run `name`.

@@ -64,7 +64,8 @@ struct BitReader {
 Bytes inflate(const Bytes& z, std::size_t& pos) {
   // fixed code lengths → canonical codes: (length, code) → symbol
   std::vector<int> lit_len(288);
-  for (int i = 0; i < 288; ++i) lit_len[std::size_t(i)] = i < 144 ? 8 : i < 256 ? 9 : i < 280 ? 7 : 8;
+  for (int i = 0; i < 288; ++i)
+    lit_len[std::size_t(i)] = i < 144 ? 8 : i < 256 ? 9 : i < 280 ? 7 : 8;
   auto canonical = [](const std::vector<int>& lengths) {
     std::vector<std::vector<int>> by_length(16);
     int code = 0;
@@ -314,4 +315,70 @@ TEST_CASE("rasteriser: lines, dots and upscaling touch the expected pixels", "[c
   CHECK(big.get(3 * 6 + 2, 3 * 4) == Rgb{1, 2, 3});
   CHECK_THROWS_AS(Image::blank(0, 3, 1), Error);
   CHECK_THROWS_AS(Image::blank(3, 3, 2), Error);
+}
+
+TEST_CASE("an animated PNG holds every frame, in order, with APNG's control chunks",
+          "[core][image]") {
+  std::vector<Image> frames;
+  for (int f = 0; f < 3; ++f) {
+    Image im = Image::blank(9, 4, 3);
+    for (int y = 0; y < 4; ++y)
+      for (int x = 0; x < 9; ++x) im.set(x, y, Rgb{std::uint8_t(f * 80), std::uint8_t(x * 20), 7});
+    frames.push_back(im);
+  }
+  const Bytes png = core::encode_apng(frames, 1, 25);
+  // walk the chunks: CRCs, acTL's frame count, fcTL / fdAT sequence numbers 0, 1, 2, ...
+  std::size_t pos = 8;
+  std::uint32_t next_sequence = 0, frames_declared = 0;
+  std::vector<Bytes> frame_data;  // the zlib stream of each frame
+  std::vector<std::string> order;
+  while (pos < png.size()) {
+    const std::uint32_t len = be32(png, pos);
+    const std::string type(png.begin() + long(pos) + 4, png.begin() + long(pos) + 8);
+    const std::size_t body = pos + 8;
+    CHECK(be32(png, body + len) == crc32_bitwise(png, pos + 4, body + len));
+    order.push_back(type);
+    if (type == "acTL") {
+      frames_declared = be32(png, body);
+      CHECK(be32(png, body + 4) == 0);  // loops forever
+    } else if (type == "fcTL") {
+      CHECK(be32(png, body) == next_sequence++);
+      CHECK(be32(png, body + 4) == 9);
+      CHECK(be32(png, body + 8) == 4);
+      CHECK(((png[body + 20] << 8) | png[body + 21]) == 1);   // delay numerator
+      CHECK(((png[body + 22] << 8) | png[body + 23]) == 25);  // delay denominator
+      frame_data.emplace_back();
+    } else if (type == "IDAT" || type == "fdAT") {
+      std::size_t from = body;
+      if (type == "fdAT") {
+        CHECK(be32(png, body) == next_sequence++);
+        from += 4;
+      }
+      REQUIRE(!frame_data.empty());
+      frame_data.back().insert(frame_data.back().end(), png.begin() + long(from),
+                               png.begin() + long(body + len));
+    }
+    pos = body + len + 4;
+  }
+  CHECK(order.front() == "IHDR");
+  CHECK(order[1] == "acTL");
+  CHECK(order.back() == "IEND");
+  CHECK(frames_declared == 3);
+  REQUIRE(frame_data.size() == 3);
+  for (std::size_t f = 0; f < 3; ++f) {
+    std::size_t p = 0;
+    const Bytes raw = inflate(frame_data[f], p);
+    Bytes pixels;
+    for (int y = 0; y < 4; ++y) {
+      REQUIRE(raw[std::size_t(y) * 28] == 0);  // filter None, then 9 × 3 samples
+      pixels.insert(pixels.end(), raw.begin() + y * 28 + 1, raw.begin() + (y + 1) * 28);
+    }
+    CHECK(pixels == frames[f].pixels);
+  }
+  // frame 0 alone is what a viewer without APNG shows: a valid PNG of the first frame
+  CHECK(decode(png).pixels == frames[0].pixels);
+  frames[1] = Image::blank(8, 4, 3);
+  CHECK_THROWS_WITH(core::encode_apng(frames, 1, 25),
+                    Catch::Contains("frame 1 is 8 × 4 × 3, frame 0 is 9 × 4 × 3"));
+  CHECK_THROWS_WITH(core::encode_apng({}, 1, 25), Catch::Contains("no frames"));
 }

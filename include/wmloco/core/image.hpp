@@ -1,6 +1,6 @@
 #pragma once
 /// \file 8-bit images and a dependency-free PNG writer, for looking at what the code sees:
-/// depth images, top-down terrain views, learning curves, galleries.
+/// depth images, top-down terrain views, learning curves, galleries, rollouts (animated PNG).
 ///
 /// The encoder writes 8-bit grayscale (colour type 0) or RGB (colour type 2), one IDAT chunk
 /// holding a zlib stream of one fixed-Huffman deflate block with LZ77 matches, filter type 0 on
@@ -155,15 +155,14 @@ inline void put_fixed_symbol(BitWriter& w, int symbol) {
 }
 
 inline void put_fixed_match(BitWriter& w, int length, int distance) {
-  static constexpr int length_base[29] = {3,  4,  5,  6,  7,  8,  9,  10, 11,  13,
-                                          15, 17, 19, 23, 27, 31, 35, 43, 51,  59,
+  static constexpr int length_base[29] = {3,  4,  5,  6,   7,   8,   9,   10,  11, 13,
+                                          15, 17, 19, 23,  27,  31,  35,  43,  51, 59,
                                           67, 83, 99, 115, 131, 163, 195, 227, 258};
   static constexpr int length_extra[29] = {0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2,
                                            2, 3, 3, 3, 3, 4, 4, 4, 4, 5, 5, 5, 5, 0};
-  static constexpr int distance_base[30] = {1,    2,    3,    4,    5,    7,     9,     13,
-                                            17,   25,   33,   49,   65,   97,    129,   193,
-                                            257,  385,  513,  769,  1025, 1537,  2049,  3073,
-                                            4097, 6145, 8193, 12289, 16385, 24577};
+  static constexpr int distance_base[30] = {
+      1,   2,   3,   4,   5,   7,    9,    13,   17,   25,   33,   49,   65,    97,    129,
+      193, 257, 385, 513, 769, 1025, 1537, 2049, 3073, 4097, 6145, 8193, 12289, 16385, 24577};
   int c = 28;
   while (length_base[c] > length) --c;
   put_fixed_symbol(w, 257 + c);
@@ -234,50 +233,123 @@ inline std::vector<std::uint8_t> zlib_compress(const std::vector<std::uint8_t>& 
   return out;
 }
 
-/// The bytes of a PNG file holding `image` (8-bit gray or RGB, non-interlaced).
-inline std::vector<std::uint8_t> encode_png(const Image& image) {
-  WMLOCO_REQUIRE(image.width > 0 && image.height > 0, "encode_png: empty image ", image.width,
-                 " × ", image.height);
-  WMLOCO_REQUIRE(image.channels == 1 || image.channels == 3,
-                 "encode_png: channels must be 1 or 3, got ", image.channels);
+namespace detail {
+
+inline void check_png_image(const Image& image, const char* who) {
+  WMLOCO_REQUIRE(image.width > 0 && image.height > 0, who, ": empty image ", image.width, " × ",
+                 image.height);
+  WMLOCO_REQUIRE(image.channels == 1 || image.channels == 3, who, ": channels must be 1 or 3, got ",
+                 image.channels);
   const std::size_t row = static_cast<std::size_t>(image.width) * image.channels;
-  WMLOCO_REQUIRE(image.pixels.size() == row * image.height, "encode_png: pixels.size() is ",
+  WMLOCO_REQUIRE(image.pixels.size() == row * image.height, who, ": pixels.size() is ",
                  image.pixels.size(), ", expected ", row * image.height);
+}
+
+// the zlib stream of the image's scanlines, each with filter type 0 (None)
+inline std::vector<std::uint8_t> png_image_data(const Image& image) {
+  const std::size_t row = static_cast<std::size_t>(image.width) * image.channels;
   std::vector<std::uint8_t> raw;
   raw.reserve((row + 1) * image.height);
   for (int y = 0; y < image.height; ++y) {
-    raw.push_back(0);  // filter type 0 (None)
+    raw.push_back(0);
     const auto* p = image.pixels.data() + row * y;
     raw.insert(raw.end(), p, p + row);
   }
+  return zlib_compress(raw);
+}
 
+// appends one chunk: length, type, body, CRC of type and body
+inline void put_png_chunk(std::vector<std::uint8_t>& out, const char* type,
+                          const std::vector<std::uint8_t>& body) {
+  put_be32(out, static_cast<std::uint32_t>(body.size()));
+  const std::size_t start = out.size();
+  out.insert(out.end(), type, type + 4);
+  out.insert(out.end(), body.begin(), body.end());
+  put_be32(out, crc32(out.data() + start, out.size() - start));
+}
+
+// the signature and the IHDR chunk of an 8-bit gray or RGB, non-interlaced image
+inline std::vector<std::uint8_t> png_header(const Image& image) {
   std::vector<std::uint8_t> out = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
-  auto chunk = [&out](const char* type, const std::vector<std::uint8_t>& body) {
-    detail::put_be32(out, static_cast<std::uint32_t>(body.size()));
-    const std::size_t start = out.size();
-    out.insert(out.end(), type, type + 4);
-    out.insert(out.end(), body.begin(), body.end());
-    detail::put_be32(out, crc32(out.data() + start, out.size() - start));
-  };
   std::vector<std::uint8_t> ihdr;
-  detail::put_be32(ihdr, static_cast<std::uint32_t>(image.width));
-  detail::put_be32(ihdr, static_cast<std::uint32_t>(image.height));
+  put_be32(ihdr, static_cast<std::uint32_t>(image.width));
+  put_be32(ihdr, static_cast<std::uint32_t>(image.height));
   // bit depth 8, colour type 0 (gray) or 2 (RGB), deflate, adaptive filtering, no interlace
   ihdr.insert(ihdr.end(), {8, static_cast<std::uint8_t>(image.channels == 3 ? 2 : 0), 0, 0, 0});
-  chunk("IHDR", ihdr);
-  chunk("IDAT", zlib_compress(raw));
-  chunk("IEND", {});
+  put_png_chunk(out, "IHDR", ihdr);
   return out;
+}
+
+}  // namespace detail
+
+/// The bytes of a PNG file holding `image` (8-bit gray or RGB, non-interlaced).
+inline std::vector<std::uint8_t> encode_png(const Image& image) {
+  detail::check_png_image(image, "encode_png");
+  std::vector<std::uint8_t> out = detail::png_header(image);
+  detail::put_png_chunk(out, "IDAT", detail::png_image_data(image));
+  detail::put_png_chunk(out, "IEND", {});
+  return out;
+}
+
+/// The bytes of an animated PNG (APNG) of `frames`, each shown `delay_num` / `delay_den` s,
+/// looping; every frame has the first one's size and channels. A viewer without APNG support
+/// shows frame 0.
+inline std::vector<std::uint8_t> encode_apng(const std::vector<Image>& frames,
+                                             std::uint16_t delay_num, std::uint16_t delay_den) {
+  WMLOCO_REQUIRE(!frames.empty(), "encode_apng: no frames");
+  WMLOCO_REQUIRE(delay_den > 0, "encode_apng: the delay's denominator must be > 0");
+  const Image& first = frames.front();
+  std::vector<std::uint8_t> out = detail::png_header(first);
+  std::vector<std::uint8_t> actl;  // animation control: frame count, plays (0: forever)
+  detail::put_be32(actl, static_cast<std::uint32_t>(frames.size()));
+  detail::put_be32(actl, 0);
+  detail::put_png_chunk(out, "acTL", actl);
+  std::uint32_t sequence = 0;  // one sequence over every fcTL and fdAT chunk
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const Image& f = frames[i];
+    detail::check_png_image(f, "encode_apng");
+    WMLOCO_REQUIRE(
+        f.width == first.width && f.height == first.height && f.channels == first.channels,
+        "encode_apng: frame ", i, " is ", f.width, " × ", f.height, " × ", f.channels,
+        ", frame 0 is ", first.width, " × ", first.height, " × ", first.channels);
+    std::vector<std::uint8_t> fctl;
+    detail::put_be32(fctl, sequence++);
+    detail::put_be32(fctl, static_cast<std::uint32_t>(f.width));
+    detail::put_be32(fctl, static_cast<std::uint32_t>(f.height));
+    detail::put_be32(fctl, 0);  // x offset
+    detail::put_be32(fctl, 0);  // y offset
+    // the delay (numerator, denominator: 16 bits each), dispose none, blend source
+    fctl.insert(fctl.end(), {static_cast<std::uint8_t>(delay_num >> 8),
+                             static_cast<std::uint8_t>(delay_num & 0xFF),
+                             static_cast<std::uint8_t>(delay_den >> 8),
+                             static_cast<std::uint8_t>(delay_den & 0xFF), 0, 0});
+    detail::put_png_chunk(out, "fcTL", fctl);
+    std::vector<std::uint8_t> data = detail::png_image_data(f);
+    if (i == 0) {
+      detail::put_png_chunk(out, "IDAT", data);
+    } else {
+      std::vector<std::uint8_t> fdat;
+      detail::put_be32(fdat, sequence++);
+      fdat.insert(fdat.end(), data.begin(), data.end());
+      detail::put_png_chunk(out, "fdAT", fdat);
+    }
+  }
+  detail::put_png_chunk(out, "IEND", {});
+  return out;
+}
+
+/// Writes `bytes` to `path`; throws `wmloco::Error` naming the file when it cannot.
+inline void write_bytes(const std::string& path, const std::vector<std::uint8_t>& bytes) {
+  std::ofstream file(path, std::ios::binary);
+  WMLOCO_REQUIRE(file.good(), "cannot open '", path, "' for writing");
+  file.write(reinterpret_cast<const char*>(bytes.data()),
+             static_cast<std::streamsize>(bytes.size()));
+  WMLOCO_REQUIRE(file.good(), "writing '", path, "' failed");
 }
 
 /// Writes `image` as a PNG file; throws `wmloco::Error` when the file cannot be written.
 inline void write_png(const std::string& path, const Image& image) {
-  const std::vector<std::uint8_t> bytes = encode_png(image);
-  std::ofstream file(path, std::ios::binary);
-  WMLOCO_REQUIRE(file.good(), "write_png: cannot open '", path, "' for writing");
-  file.write(reinterpret_cast<const char*>(bytes.data()),
-             static_cast<std::streamsize>(bytes.size()));
-  WMLOCO_REQUIRE(file.good(), "write_png: writing '", path, "' failed");
+  write_bytes(path, encode_png(image));
 }
 
 /// A perceptually ordered colormap on t ∈ [0, 1] (clamped; NaN gives magenta): piecewise linear
