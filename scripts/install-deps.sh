@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
 # Installs what wmloco needs from Debian's packages. Idempotent: packages already present are
 # left alone. Usage: scripts/install-deps.sh [--tests | --optional]
-#   (default)   the compiler, CMake, and the headers' dependencies (Eigen, FCL, libccd) + Catch2
-#   --tests     also MuJoCo, so the MuJoCo cross-checks and the Gymnasium tasks' tests run
+#   (default)   the compiler, CMake, and the headers' dependencies (Eigen, FCL, libccd)
+#   --tests     also Catch2 and MuJoCo, so the MuJoCo cross-checks and the Gymnasium tasks'
+#               tests run
 #   --optional  also the peers used by the benchmarks' anchors (libtorch, Embree, PyTorch)
 set -euo pipefail
-required=(g++ cmake make libeigen3-dev libfcl-dev libccd-dev catch2)
-# Debian's MuJoCo CMake config names libqhull's headers without depending on the package
-tests=(libmujoco-dev libqhull-dev)
+required=(g++ cmake make libeigen3-dev libfcl-dev libccd-dev)
+# Catch2 for the tests; Debian's MuJoCo CMake config names libqhull's headers without depending
+# on the package
+tests=(catch2 libmujoco-dev libqhull-dev)
 optional=(libtorch-dev libopenblas0-pthread libembree-dev python3-torch)
 wanted=("${required[@]}")
 case "${1:-}" in
@@ -26,7 +28,17 @@ if ((${#missing[@]} == 0)); then
   exit 0
 fi
 sudo=""
-[[ $(id -u) -ne 0 ]] && sudo="sudo"
+if [[ $(id -u) -ne 0 ]]; then
+  if ! command -v sudo > /dev/null; then
+    echo "install-deps: missing ${missing[*]}; run this script as root (there is no sudo), or" \
+      "install them with apt-get" >&2
+    exit 1
+  fi
+  sudo="sudo"
+fi
+# env passes the variable through sudo's env_reset; the lock timeout waits out a first boot's
+# unattended upgrades instead of failing on apt's lock
+apt=($sudo env DEBIAN_FRONTEND=noninteractive apt-get -o DPkg::Lock::Timeout=600)
 echo "install-deps: installing ${missing[*]}"
-$sudo apt-get update -qq
-DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends "${missing[@]}"
+"${apt[@]}" update -qq
+"${apt[@]}" install -y -q --no-install-recommends "${missing[@]}"

@@ -6,7 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DWMLOCO_BUILD_TESTS=OFF
 cmake --build build -j "$(nproc)" --target train evaluate rollout_view
 run_dir=runs/main
 if [[ -d "$run_dir" ]]; then
