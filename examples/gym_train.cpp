@@ -53,7 +53,11 @@ constexpr const char* usage =
 struct GymRunConfig {
   agent::Config agent{};
   train::Config train{};
+#ifdef WMLOCO_HAVE_MUJOCO
   std::string task = "Hopper-v4";
+#else
+  std::string task = "Pendulum-v1";  // the one task a build without MuJoCo has
+#endif
   std::string model_dir;  ///< the MuJoCo tasks' MJCF folder (empty: the repository's)
   Index num_envs = 1;
   int threads = 1;

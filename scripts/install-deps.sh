@@ -7,9 +7,9 @@
 #   --optional  also the peers used by the benchmarks' anchors (libtorch, Embree, PyTorch)
 set -euo pipefail
 required=(g++ cmake make libeigen3-dev libfcl-dev libccd-dev)
-# Catch2 for the tests; Debian's MuJoCo CMake config names libqhull's headers without depending
-# on the package
-tests=(catch2 libmujoco-dev libqhull-dev)
+# Catch2 for the tests; Debian's MuJoCo CMake config names libqhull's headers and calls
+# find_dependency(OpenGL) without depending on either package
+tests=(catch2 libmujoco-dev libqhull-dev libgl-dev libopengl-dev)
 optional=(libtorch-dev libopenblas0-pthread libembree-dev python3-torch)
 wanted=("${required[@]}")
 case "${1:-}" in
