@@ -64,8 +64,7 @@ struct BitReader {
 Bytes inflate(const Bytes& z, std::size_t& pos) {
   // fixed code lengths → canonical codes: (length, code) → symbol
   std::vector<int> lit_len(288);
-  for (int i = 0; i < 288; ++i)
-    lit_len[std::size_t(i)] = i < 144 ? 8 : i < 256 ? 9 : i < 280 ? 7 : 8;
+  for (int i = 0; i < 288; ++i) lit_len[std::size_t(i)] = i < 144 ? 8 : i < 256 ? 9 : i < 280 ? 7 : 8;
   auto canonical = [](const std::vector<int>& lengths) {
     std::vector<std::vector<int>> by_length(16);
     int code = 0;

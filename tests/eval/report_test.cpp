@@ -1,8 +1,8 @@
+#include <catch2/catch.hpp>
+
 #include <algorithm>
 #include <string>
 #include <vector>
-
-#include <catch2/catch.hpp>
 
 #include <wmloco/eval/report.hpp>
 
@@ -41,8 +41,8 @@ bool contains(const std::string& text, const std::string& part) {
 }  // namespace
 
 TEST_CASE("summaries count outcomes and put a Wilson interval on the success rate", "[eval]") {
-  const CellSummary c =
-      summarize({Method::wm_loco, TerrainClass::stairs, Tier::easy}, records(47, 2, 1, 0, 0.5));
+  const CellSummary c = summarize({Method::wm_loco, TerrainClass::stairs, Tier::easy},
+                                  records(47, 2, 1, 0, 0.5));
   CHECK(c.episodes == 50);
   CHECK(c.successes == 47);
   CHECK(c.success_pct() == Approx(94.0));
@@ -75,9 +75,8 @@ TEST_CASE("Table main in Markdown and CSV holds ours and the paper's numbers", "
   CHECK_FALSE(contains(md, "| gap |"));
   // stepping-stone failure modes over the tiers next to the paper's aggregates
   CHECK(contains(md, "| PPO (n=50) | 60.0 % (paper: 61.0 %) | 40.0 % (paper: 36.0 %) |"));
-  CHECK(contains(md,
-                 "| WM-LOCO (n=50) | 2.0 % (paper: 1.9 %) | 0.0 % (paper: —) | "
-                 "18.0 % (paper: 23.0 %) |"));
+  CHECK(contains(md, "| WM-LOCO (n=50) | 2.0 % (paper: 1.9 %) | 0.0 % (paper: —) | "
+                     "18.0 % (paper: 23.0 %) |"));
 
   const std::string csv = main_table_csv(cells);
   INFO(csv);
@@ -124,15 +123,13 @@ TEST_CASE("the episodes CSV has one row per episode with its record", "[eval]") 
   r[1].illegal_steps = 5;
   r[1].illegal_steps_by_foot[0] = 4;
   r[1].illegal_steps_by_foot[1] = 2;
-  const std::string csv =
-      episodes_csv({summarize({Method::wm_loco, TerrainClass::stepping_stones, Tier::hard}, r)});
-  CHECK(contains(csv,
-                 "method,terrain,tier,env,ordinal,outcome,end_reason,end_time_s,"
-                 "crossing_time_s,first_illegal_time_s,illegal_steps,illegal_steps_left,"
-                 "illegal_steps_right,progress_m,"));
-  CHECK(contains(csv,
-                 "\nWM-LOCO,stepping stones,Hard,3,2,success,goal_reached,12.500,12.500,,0,"
-                 "0,0,6.250,0.5000,4.0000,"));
+  const std::string csv = episodes_csv(
+      {summarize({Method::wm_loco, TerrainClass::stepping_stones, Tier::hard}, r)});
+  CHECK(contains(csv, "method,terrain,tier,env,ordinal,outcome,end_reason,end_time_s,"
+                      "crossing_time_s,first_illegal_time_s,illegal_steps,illegal_steps_left,"
+                      "illegal_steps_right,progress_m,"));
+  CHECK(contains(csv, "\nWM-LOCO,stepping stones,Hard,3,2,success,goal_reached,12.500,12.500,,0,"
+                      "0,0,6.250,0.5000,4.0000,"));
   CHECK(contains(csv, ",illegal_foothold,fall,7.000,,4.000,5,4,2,,9.0000,"));
   CHECK(std::count(csv.begin(), csv.end(), '\n') == 3);
 }

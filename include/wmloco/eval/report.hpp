@@ -49,18 +49,12 @@ struct CellSummary {
 /// The per-episode value of a gait metric.
 inline double gait_value(const GaitEpisode& g, paper::GaitMetric m) {
   switch (m) {
-    case paper::GaitMetric::stride_length:
-      return g.stride_length_m;
-    case paper::GaitMetric::steps_per_m:
-      return g.steps_per_m;
-    case paper::GaitMetric::normalised_energy:
-      return g.normalised_energy;
-    case paper::GaitMetric::pelvis_acceleration:
-      return g.pelvis_acceleration;
-    case paper::GaitMetric::action_rate:
-      return g.action_rate;
-    case paper::GaitMetric::torque_ratio:
-      return g.torque_ratio;
+    case paper::GaitMetric::stride_length: return g.stride_length_m;
+    case paper::GaitMetric::steps_per_m: return g.steps_per_m;
+    case paper::GaitMetric::normalised_energy: return g.normalised_energy;
+    case paper::GaitMetric::pelvis_acceleration: return g.pelvis_acceleration;
+    case paper::GaitMetric::action_rate: return g.action_rate;
+    case paper::GaitMetric::torque_ratio: return g.torque_ratio;
   }
   return paper::nan;
 }
@@ -68,8 +62,8 @@ inline double gait_value(const GaitEpisode& g, paper::GaitMetric m) {
 /// Counts outcomes, the Wilson interval and the gait means of one setting.
 /// \pre records is not empty
 inline CellSummary summarize(const CellKey& key, const std::vector<EpisodeRecord>& records) {
-  WMLOCO_REQUIRE(!records.empty(), "eval::summarize: no episodes for ", name_of(key.method), " / ",
-                 name_of(key.terrain), " / ", name_of(key.tier));
+  WMLOCO_REQUIRE(!records.empty(), "eval::summarize: no episodes for ", name_of(key.method),
+                 " / ", name_of(key.terrain), " / ", name_of(key.tier));
   CellSummary c;
   c.key = key;
   c.episodes = int(records.size());
@@ -167,9 +161,8 @@ inline std::string main_table_markdown(const std::vector<CellSummary>& cells) {
       }
       append(out, " ", fixed(paper::real_success_pct(t), 0), " % |\n");
     }
-  out +=
-      "\nFailures: fall / stuck / illegal foothold / slow (timed out while progressing) / "
-      "blow-up, episode counts. Intervals: Wilson 95 %.\n";
+  out += "\nFailures: fall / stuck / illegal foothold / slow (timed out while progressing) / "
+         "blow-up, episode counts. Intervals: Wilson 95 %.\n";
 
   // stepping stones, failure modes over the tiers as % of all episodes
   bool header = false;
@@ -183,16 +176,15 @@ inline std::string main_table_markdown(const std::vector<CellSummary>& cells) {
       }
     if (n == 0) continue;
     if (!header) {
-      out +=
-          "\n| stepping stones, all tiers | fall | stuck | illegal foothold |\n"
-          "|---|---|---|---|\n";
+      out += "\n| stepping stones, all tiers | fall | stuck | illegal foothold |\n"
+             "|---|---|---|---|\n";
       header = true;
     }
     append(out, "| ", name_of(m), " (n=", std::to_string(n), ") |");
     for (Outcome o : {Outcome::fall, Outcome::stuck, Outcome::illegal_foothold}) {
       const double p = paper::stones_failure_pct(m, o);
-      append(out, " ", fixed(100.0 * k[std::size_t(o)] / n, 1),
-             " % (paper: ", std::isfinite(p) ? fixed(p, 1) + " %" : std::string("—"), ") |");
+      append(out, " ", fixed(100.0 * k[std::size_t(o)] / n, 1), " % (paper: ",
+             std::isfinite(p) ? fixed(p, 1) + " %" : std::string("—"), ") |");
     }
     out += "\n";
   }
@@ -207,8 +199,8 @@ inline std::string main_table_csv(const std::vector<CellSummary>& cells) {
       "method,terrain,tier,episodes,successes,success_pct,wilson_lo_pct,wilson_hi_pct,"
       "paper_success_pct,fall,stuck,illegal_foothold,slow,blow_up\n";
   for (const CellSummary& c : cells) {
-    append(out, name_of(c.key.method), ",", name_of(c.key.terrain), ",", name_of(c.key.tier), ",",
-           std::to_string(c.episodes), ",", std::to_string(c.successes), ",",
+    append(out, name_of(c.key.method), ",", name_of(c.key.terrain), ",", name_of(c.key.tier),
+           ",", std::to_string(c.episodes), ",", std::to_string(c.successes), ",",
            fixed(c.success_pct(), 2), ",", fixed(100 * c.wilson.lo, 2), ",",
            fixed(100 * c.wilson.hi, 2), ",",
            fixed(paper::success_pct(c.key.method, c.key.terrain, c.key.tier), 1));
@@ -231,9 +223,9 @@ inline std::string episodes_csv(const std::vector<CellSummary>& cells) {
   out += "\n";
   for (const CellSummary& c : cells)
     for (const EpisodeRecord& r : c.records) {
-      append(out, name_of(c.key.method), ",", name_of(c.key.terrain), ",", name_of(c.key.tier), ",",
-             std::to_string(r.env), ",", std::to_string(r.ordinal), ",", name_of(r.outcome), ",",
-             env::name_of(r.end_reason), ",", csv_number(r.end_time_s, 3), ",",
+      append(out, name_of(c.key.method), ",", name_of(c.key.terrain), ",", name_of(c.key.tier),
+             ",", std::to_string(r.env), ",", std::to_string(r.ordinal), ",", name_of(r.outcome),
+             ",", env::name_of(r.end_reason), ",", csv_number(r.end_time_s, 3), ",",
              csv_number(r.crossing_time_s, 3), ",", csv_number(r.first_illegal_time_s, 3), ",",
              std::to_string(r.illegal_steps), ",", std::to_string(r.illegal_steps_by_foot[0]), ",",
              std::to_string(r.illegal_steps_by_foot[1]), ",", csv_number(r.progress_m, 3));
@@ -258,8 +250,8 @@ inline std::string gait_table_markdown(const std::vector<CellSummary>& cells) {
       append(out, "| ", paper::label_of(g), " | ", paper::unit_of(g), " | ", name_of(r), " |");
       for (Method m : all_methods) {
         const CellSummary* c = detail::find(cells, {m, TerrainClass::stairs, r});
-        append(out, " ", c ? fixed(c->gait.value(g), 2) : std::string("—"),
-               " | paper: ", fixed(paper::gait(m, g, r), 2), " |");
+        append(out, " ", c ? fixed(c->gait.value(g), 2) : std::string("—"), " | paper: ",
+               fixed(paper::gait(m, g, r), 2), " |");
       }
       out += "\n";
     }
@@ -314,8 +306,8 @@ inline FlatSummary summarize_flat(const std::vector<EpisodeRecord>& records) {
   f.wilson = wilson_interval(f.survived, f.episodes);
   if (counted > 0) {
     f.velocity_error_mean = sum / counted;
-    f.velocity_error_std =
-        std::sqrt(std::max(0.0, sq / counted - f.velocity_error_mean * f.velocity_error_mean));
+    f.velocity_error_std = std::sqrt(std::max(0.0, sq / counted - f.velocity_error_mean *
+                                                                      f.velocity_error_mean));
   }
   return f;
 }
