@@ -1,13 +1,16 @@
 #pragma once
 // What the training programs (train, gym_train) do with a run directory: open it (a new one, or
-// an existing one with --resume) with the resolved configuration, and draw the learning curves
-// of the logged iterations.
+// an existing one with --resume) with the resolved configuration, keep its log in step with the
+// checkpoint it resumes, and draw the learning curves of the logged iterations.
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include <wmloco/core/file.hpp>
 #include <wmloco/core/image.hpp>
 #include <wmloco/train/log.hpp>
 #include <wmloco/train/plot.hpp>
@@ -19,14 +22,27 @@ namespace wmloco::examples {
 /// writes the resolved settings into it (config.cfg; config.resumed.cfg when resuming).
 inline void open_run_dir(const std::string& dir, bool resume, const train::Settings& s) {
   if (resume)
-    WMLOCO_REQUIRE(std::filesystem::exists(dir + "/checkpoint/state.json"),
+    WMLOCO_REQUIRE(std::filesystem::exists(dir + "/checkpoint/state.json") ||
+                       std::filesystem::exists(dir + "/checkpoint.prev/state.json"),
                    "--resume: no checkpoint in '", dir, "/checkpoint'");
   else
     WMLOCO_REQUIRE(!std::filesystem::exists(dir), "run directory '", dir,
                    "' exists: pass --resume to continue it, or choose another --run-dir");
   std::filesystem::create_directories(dir);
-  std::ofstream f(dir + (resume ? "/config.resumed.cfg" : "/config.cfg"));
-  f << "# resolved configuration of this run (load with --config)\n" << s.dump();
+  s.save_file(dir + (resume ? "/config.resumed.cfg" : "/config.cfg"),
+              "resolved configuration of this run (load with --config)");
+}
+
+/// Drops the rows of `dir`/log.csv after `iteration` (a resumed run repeats the iterations its
+/// last checkpoint did not keep); the header stays.
+inline void trim_log(const std::string& dir, std::int64_t iteration) {
+  const std::string path = dir + "/log.csv";
+  if (!std::filesystem::exists(path)) return;
+  std::istringstream in(core::read_file(path, "log"));
+  std::string line, kept;
+  for (bool header = true; std::getline(in, line); header = false)
+    if (header || (!line.empty() && std::stoll(line) <= iteration)) kept += line + "\n";
+  core::write_file_atomic(path, kept);
 }
 
 /// A curve: its file name and what it reads from an iteration's log.

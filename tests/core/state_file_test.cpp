@@ -98,11 +98,71 @@ TEST_CASE("state files of another shape, order or format are refused, naming the
   // truncated and foreign files
   const std::string bytes = core::read_file(path);
   core::write_file_atomic(path, bytes.substr(0, bytes.size() - 5));
-  Thing c = sized(2, 3);
-  core::StateReader r4(path);
-  CHECK_THROWS_WITH(c.state_fields(r4), Catch::Contains("truncated"));
+  CHECK_THROWS_WITH(core::StateReader(path), Catch::Contains("does not match its checksum"));
   core::write_file_atomic(path, "not a state file");
   CHECK_THROWS_WITH(core::StateReader(path), Catch::Contains("bad magic"));
   CHECK_THROWS_WITH(core::StateReader(temp_path("wmloco_state_missing.bin")),
                     Catch::Contains("cannot open state file"));
+}
+
+TEST_CASE("every single flipped bit of a state file is refused, naming the field it hit",
+          "[core][state_file]") {
+  const std::string path = temp_path("wmloco_state_flip.bin");
+  Thing a = sized(2, 3);
+  a.count = 5;
+  a.flags = {1, 0, 1};
+  a.values = {0.5, -1.0};
+  a.matrix.setConstant(2.5f);
+  core::StateWriter w;
+  a.state_fields(w);
+  w.save(path);
+  const std::string good = core::read_file(path);
+  // nested/matrix's 6 floats sit before its checksum, nested/rng's record and the file's checksum
+  const std::size_t matrix_end = good.find("nested/rng") - 4 - 4;
+  const std::size_t matrix_start = matrix_end - 6 * sizeof(float);
+  std::size_t refused = 0, named = 0;
+  for (std::size_t byte = 0; byte < good.size(); ++byte)
+    for (int bit = 0; bit < 8; ++bit) {
+      std::string b = good;
+      b[byte] = static_cast<char>(b[byte] ^ (1 << bit));
+      core::write_file_atomic(path, b);
+      try {
+        core::StateReader r(path);
+        Thing c = sized(2, 3);
+        c.state_fields(r);
+        r.finish();
+      } catch (const Error& e) {
+        ++refused;
+        if (byte >= matrix_start && byte < matrix_end)
+          named += std::string(e.what()).find("first damage in field 'nested/matrix'") !=
+                   std::string::npos;
+      }
+    }
+  CHECK(refused == good.size() * 8);
+  CHECK(named == 6 * sizeof(float) * 8);
+  std::filesystem::remove(path);
+}
+
+TEST_CASE("a version-1 state file (before checksums) still loads", "[core][state_file]") {
+  // written here by hand, as the format's documentation describes version 1
+  const auto put = [](std::string& out, auto v) {
+    out.append(reinterpret_cast<const char*>(&v), sizeof(v));
+  };
+  std::string v1("WMLOCOST", 8);
+  put(v1, std::uint32_t{1});
+  put(v1, std::uint64_t{1});
+  put(v1, std::uint32_t{5});
+  v1 += "steps";
+  put(v1, std::uint32_t{8});
+  put(v1, std::int64_t{1});
+  put(v1, std::int64_t{1});
+  put(v1, std::int64_t{42});
+  const std::string path = temp_path("wmloco_state_v1.bin");
+  core::write_file_atomic(path, v1);
+  core::StateReader r(path);
+  std::int64_t steps = 0;
+  r.field("steps", steps);
+  r.finish();
+  CHECK(steps == 42);
+  std::filesystem::remove(path);
 }

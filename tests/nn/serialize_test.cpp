@@ -47,10 +47,10 @@ TEST_CASE("weights round-trip exactly, and Adam state with its step", "[nn][seri
   REQUIRE(b.values() != a.values());
   nn::load(file.path, b);
   CHECK(b.values() == a.values());
-  // the header is as documented: magic, version 1, 4-byte scalars, 4 tensors
+  // the header is as documented: magic, version 2, 4-byte scalars, 4 tensors
   const std::string bytes = read(file.path);
   CHECK(bytes.substr(0, 8) == "WMLOCONN");
-  CHECK(bytes[8] == 1);
+  CHECK(bytes[8] == 2);
   CHECK(bytes[12] == 4);
   CHECK(bytes[24] == 4);
 
@@ -82,9 +82,9 @@ TEST_CASE("loading rejects foreign, mismatched and truncated files", "[nn][seria
   }
   SECTION("wrong version") {
     std::string b = good;
-    b[8] = 2;
+    b[8] = 3;
     write(bad.path, b);
-    CHECK_THROWS_WITH(nn::load(bad.path, a), Catch::Contains("format version 2, expected 1"));
+    CHECK_THROWS_WITH(nn::load(bad.path, a), Catch::Contains("format version 3, expected 2"));
   }
   SECTION("wrong scalar type") {
     nn::ParamArena<double> d;
@@ -125,4 +125,59 @@ TEST_CASE("loading rejects foreign, mismatched and truncated files", "[nn][seria
   SECTION("missing file") {
     CHECK_THROWS_WITH(nn::load(bad.path + ".none", a), Catch::Contains("cannot open"));
   }
+}
+
+TEST_CASE("every single flipped bit of a weights file is refused, naming the tensor it hit",
+          "[nn][serialize]") {
+  core::Rng rng(3);
+  TempFile file("flip.bin"), bad("flip_bad.bin");
+  auto a = model(4, rng);
+  nn::save(file.path, a);
+  const std::string good = read(file.path);
+  // the data follows the header: 4 tensors (l0.w 4x3, l0.b 4x1, l1.w 2x4, l1.b 2x1) at the end
+  const std::size_t data_bytes = (12 + 4 + 8 + 2) * sizeof(float);
+  const std::size_t data_start = good.size() - data_bytes;
+  const auto before = a.values();
+  std::size_t refused = 0, named = 0;
+  for (std::size_t byte = 0; byte < good.size(); ++byte)
+    for (int bit = 0; bit < 8; ++bit) {
+      std::string b = good;
+      b[byte] = static_cast<char>(b[byte] ^ (1 << bit));
+      write(bad.path, b);
+      try {
+        nn::load(bad.path, a);
+      } catch (const Error& e) {
+        ++refused;
+        const std::string what = e.what();
+        if (byte >= data_start && byte < data_start + 12 * sizeof(float))
+          named += what.find("tensor 'l0.w' does not match its checksum") != std::string::npos;
+      }
+      REQUIRE(a.values() == before);  // a refused file leaves the target untouched
+    }
+  CHECK(refused == good.size() * 8);
+  CHECK(named == 12 * sizeof(float) * 8);
+}
+
+TEST_CASE("a version-1 weights file (before checksums) still loads", "[nn][serialize]") {
+  // written here by hand, as the format's documentation describes version 1
+  const auto put = [](std::string& out, auto v) {
+    out.append(reinterpret_cast<const char*>(&v), sizeof(v));
+  };
+  std::string v1("WMLOCONN", 8);
+  put(v1, std::uint32_t{1});
+  put(v1, std::uint32_t{4});
+  put(v1, std::uint64_t{7});
+  put(v1, std::uint64_t{1});
+  put(v1, std::uint32_t{1});
+  v1 += "w";
+  put(v1, std::int64_t{2});
+  put(v1, std::int64_t{1});
+  put(v1, 1.5f);
+  put(v1, -2.0f);
+  TempFile file("v1.bin");
+  write(file.path, v1);
+  Eigen::VectorXf w(2);
+  CHECK(nn::load_tensors<float>(file.path, {{"w", 2, 1, w.data()}}) == 7);
+  CHECK(w(0) == 1.5f);
+  CHECK(w(1) == -2.0f);
 }

@@ -9,7 +9,8 @@
 ///   architecture (or method) is refused with the first tensor that differs;
 /// - `state.json`: the integers and doubles (iteration, learning rate, Adam steps, normaliser
 ///   counts, the actor's step counter, the RNG state as decimal strings) and the method; `load`
-///   checks that both files belong to the same iteration.
+///   checks that both files belong to the same iteration. Its last member is a CRC-32C seal of
+///   the text (core/checksum.hpp), checked before it is parsed; the tensors carry their own.
 ///
 /// With rssm.interval > 1 the actor's action history and pending episode starts are tensors
 /// too, and its step counter (the world model's phase) is restored: the resumed run steps the
@@ -21,6 +22,7 @@
 #include <vector>
 
 #include <wmloco/agent/update.hpp>
+#include <wmloco/core/checksum.hpp>
 #include <wmloco/core/file.hpp>
 #include <wmloco/core/json.hpp>
 #include <wmloco/nn/serialize.hpp>
@@ -117,7 +119,10 @@ void save_checkpoint(const std::string& dir, Model<S>& m, Trainer<S>& tr) {
   j.set("return_normalizer_count", tr.return_stats.count);
   j.set("actor_step", static_cast<long long>(tr.actor.step));
   j.set("rng", detail::rng_json(tr.rng.state()));
-  core::write_file_atomic(dir + "/state.json", j.dump(2) + "\n");
+  j.set("checksum", std::string(core::seal_placeholder));
+  std::string text = j.dump(2) + "\n";
+  core::seal_text(text);
+  core::write_file_atomic(dir + "/state.json", text);
 }
 
 /// Restores a checkpoint written by `save_checkpoint` into a model and trainer built with the
@@ -126,7 +131,9 @@ void save_checkpoint(const std::string& dir, Model<S>& m, Trainer<S>& tr) {
 template <Scalar S>
 void load_checkpoint(const std::string& dir, Model<S>& m, Trainer<S>& tr) {
   const std::string json_path = dir + "/state.json";
-  const auto j = core::Json::parse(core::read_file(json_path, "checkpoint state"));
+  const std::string text = core::read_file(json_path, "checkpoint state");
+  core::verify_text(text, json_path);
+  const auto j = core::Json::parse(text);
   WMLOCO_REQUIRE(j.at("format").as_string("format") == "wmloco-checkpoint v1", json_path,
                  ": not a wmloco-checkpoint v1 file");
   const auto method = j.at("method").as_string("method");

@@ -1,14 +1,21 @@
 #pragma once
-/// \file Whole-file reads and atomic writes. `write_file_atomic` writes "<path>.tmp" and renames
-/// it over `path`: a crash (or a full disk) never leaves a half-written file under the real
-/// name, so the last good checkpoint survives a failed save.
+/// \file Whole-file reads and atomic writes. `write_file_atomic` writes "<path>.tmp", flushes it
+/// to the disk and renames it over `path`: a crash, a kill -9 or a full disk never leaves a
+/// half-written file under the real name, so the last good file survives a failed save.
+/// `replace_directory` does the same for a directory of files (a checkpoint), and keeps the
+/// directory it replaces as "<dir>.prev" until the next replacement is complete.
 
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <string>
 #include <string_view>
 #include <system_error>
+
+#include <unistd.h>
 
 #include <wmloco/core/check.hpp>
 
@@ -21,19 +28,54 @@ inline std::string read_file(const std::string& path, std::string_view what = "f
   return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
 }
 
-/// Replaces `path` with `bytes` atomically (temp file + rename).
+/// Replaces `path` with `bytes` atomically (temp file, fsync, rename). On failure (e.g. a full
+/// disk) the temp file is removed, `path` is untouched, and the error names the file and the
+/// system's reason.
 inline void write_file_atomic(const std::string& path, std::string_view bytes) {
   const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    WMLOCO_REQUIRE(f.good(), "cannot open '", tmp, "' for writing");
-    f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    f.flush();
-    WMLOCO_REQUIRE(f.good(), "writing '", tmp, "' failed");
+  std::FILE* f = std::fopen(tmp.c_str(), "wb");
+  WMLOCO_REQUIRE(f != nullptr, "cannot open '", tmp, "' for writing: ", std::strerror(errno));
+  const bool written = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size() &&
+                       std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
+  const int err = errno;
+  const bool closed = std::fclose(f) == 0;
+  if (!written || !closed) {
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
+    WMLOCO_REQUIRE(false, "writing '", path, "' failed (", bytes.size(),
+                   " bytes): ", std::strerror(written ? errno : err), "; the previous '", path,
+                   "' is unchanged");
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   WMLOCO_REQUIRE(!ec, "cannot rename '", tmp, "' to '", path, "': ", ec.message());
+}
+
+/// The directory `replace_directory(dir, …)` keeps as the one before `dir`.
+inline std::string previous_directory(const std::string& dir) { return dir + ".prev"; }
+
+/// Replaces the directory `dir` as one unit: `write(tmp)` fills the fresh directory
+/// "<dir>.tmp"; then the current `dir` becomes "<dir>.prev" (replacing the older one) and
+/// "<dir>.tmp" becomes `dir`. Killed at any moment, this leaves a complete `dir`, or no `dir`
+/// and a complete "<dir>.prev". When `write` throws, `dir` is untouched.
+template <class Write>
+void replace_directory(const std::string& dir, Write&& write) {
+  namespace fs = std::filesystem;
+  const std::string tmp = dir + ".tmp", prev = previous_directory(dir);
+  fs::remove_all(tmp);
+  fs::create_directories(tmp);
+  try {
+    write(tmp);
+  } catch (...) {
+    std::error_code ignored;
+    fs::remove_all(tmp, ignored);
+    throw;
+  }
+  if (fs::exists(dir)) {
+    fs::remove_all(prev);
+    fs::rename(dir, prev);
+  }
+  fs::rename(tmp, dir);
 }
 
 }  // namespace wmloco::core

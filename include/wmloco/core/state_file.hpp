@@ -9,13 +9,17 @@
 /// bytes: a state file is meant for the machine that wrote it (as a checkpoint is), not for
 /// exchange.
 ///
-/// Layout (no padding, native byte order):
+/// Layout (no padding, native byte order), format version 2:
 ///
-///     char[8] magic "WMLOCOST", u32 format version (1), u64 field count F,
-///     F × { u32 name length, name bytes, u32 element size, i64 rows, i64 cols, data }
+///     char[8] magic "WMLOCOST", u32 format version (2), u64 field count F,
+///     F × { u32 name length, name bytes, u32 element size, i64 rows, i64 cols, data,
+///           u32 CRC-32C of the field's bytes before it }
+///     u32 CRC-32C of every byte above
 ///
-/// `StateReader` checks every name, element size and shape against the object it fills, in
+/// `StateReader` checks the file's checksum first (a corrupt file names the first field whose
+/// own checksum fails), then every name, element size and shape against the object it fills, in
 /// order, and that no field is missing or left over; a mismatch names the file and the field.
+/// Version 1 (the same without the checksums) still loads, unverified.
 
 #include <cstdint>
 #include <cstring>
@@ -26,13 +30,14 @@
 #include <vector>
 
 #include <wmloco/core/check.hpp>
+#include <wmloco/core/checksum.hpp>
 #include <wmloco/core/eigen.hpp>
 #include <wmloco/core/file.hpp>
 
 namespace wmloco::core {
 
 inline constexpr char state_magic[8] = {'W', 'M', 'L', 'O', 'C', 'O', 'S', 'T'};
-inline constexpr std::uint32_t state_format_version = 1;
+inline constexpr std::uint32_t state_format_version = 2;
 
 template <class T>
 concept StateValue = std::is_trivially_copyable_v<T> && !std::is_pointer_v<T>;
@@ -59,6 +64,7 @@ class StateWriter {
     put(out, state_format_version);
     put(out, count_);
     out += body_;
+    put(out, crc32c(out));
     write_file_atomic(path, out);
   }
 
@@ -74,12 +80,14 @@ class StateWriter {
   }
   void add(std::string_view name, std::size_t elem, std::int64_t rows, std::int64_t cols,
            const void* data) {
+    const std::size_t start = body_.size();
     put(body_, static_cast<std::uint32_t>(name.size()));
     body_ += name;
     put(body_, static_cast<std::uint32_t>(elem));
     put(body_, rows);
     put(body_, cols);
     body_.append(static_cast<const char*>(data), elem * static_cast<std::size_t>(rows * cols));
+    put(body_, crc32c(body_.data() + start, body_.size() - start));
     ++count_;
   }
 };
@@ -96,9 +104,11 @@ class StateReader {
                    "'", path_, "' is not a wmloco state file (bad magic)");
     pos_ = sizeof(state_magic);
     const auto version = get<std::uint32_t>("version");
-    WMLOCO_REQUIRE(version == state_format_version, "state file '", path_, "': format version ",
-                   version, ", expected ", state_format_version);
+    WMLOCO_REQUIRE(version == 1 || version == state_format_version, "state file '", path_,
+                   "': format version ", version, ", expected ", state_format_version);
+    checked_ = version >= 2;
     count_ = get<std::uint64_t>("field count");
+    if (checked_) verify_checksum();
   }
 
   template <StateValue T>
@@ -126,6 +136,44 @@ class StateReader {
   std::string path_, bytes_;
   std::size_t pos_ = 0;
   std::uint64_t count_ = 0, read_ = 0;
+  bool checked_ = false;
+
+  /// The file's checksum; on a mismatch, the first field whose own checksum fails is named.
+  void verify_checksum() {
+    WMLOCO_REQUIRE(bytes_.size() >= pos_ + 4, "state file '", path_, "' is truncated");
+    std::uint32_t stored;
+    std::memcpy(&stored, bytes_.data() + bytes_.size() - 4, 4);
+    bytes_.resize(bytes_.size() - 4);  // the file's checksum is not part of the fields
+    const std::uint32_t computed = crc32c(bytes_);
+    if (stored == computed) return;
+    std::string where = "its header";
+    for (std::size_t at = pos_, i = 0; i < count_; ++i) {
+      std::uint32_t len, elem;
+      std::int64_t rows, cols;
+      if (at + 4 > bytes_.size()) break;
+      std::memcpy(&len, bytes_.data() + at, 4);
+      if (at + 4 + len + 20 > bytes_.size()) break;
+      const std::string name = bytes_.substr(at + 4, len);
+      std::memcpy(&elem, bytes_.data() + at + 4 + len, 4);
+      std::memcpy(&rows, bytes_.data() + at + 8 + len, 8);
+      std::memcpy(&cols, bytes_.data() + at + 16 + len, 8);
+      where = "field '" + name + "'";
+      const auto limit = static_cast<std::int64_t>(bytes_.size());
+      if (rows < 0 || cols < 0 || elem > bytes_.size() || rows > limit || cols > limit ||
+          (cols > 0 && rows > limit / cols))
+        break;
+      const std::size_t size = 24 + len + elem * static_cast<std::size_t>(rows * cols);
+      if (at + size + 4 > bytes_.size()) break;
+      std::uint32_t field_crc;
+      std::memcpy(&field_crc, bytes_.data() + at + size, 4);
+      if (field_crc != crc32c(bytes_.data() + at, size)) break;
+      at += size + 4;
+      where = "the bytes after field '" + name + "'";
+    }
+    WMLOCO_REQUIRE(false, "state file '", path_, "' does not match its checksum (stored ",
+                   hex8(stored), ", computed ", hex8(computed), "; first damage in ", where,
+                   "): the file is corrupt");
+  }
 
   template <class T>
   T get(std::string_view what) {
@@ -172,6 +220,7 @@ class StateReader {
                    "' is truncated (in the data of field '", name, "')");
     if (n > 0) std::memcpy(data, bytes_.data() + pos_, n);
     pos_ += n;
+    if (checked_) get<std::uint32_t>(name);  // the field's checksum, verified with the file's
     ++read_;
   }
 };

@@ -1,21 +1,26 @@
 #pragma once
-/// \file Weight files: a small documented binary format, checked on load, written atomically.
+/// \file Weight files: a small documented binary format, checksummed, checked on load, written
+/// atomically.
 ///
-/// Layout (little-endian, no padding):
+/// Layout (little-endian, no padding), format version 2:
 ///
 ///     char[8]  magic "WMLOCONN"
-///     u32      format version (1)
+///     u32      format version (2)
 ///     u32      scalar size in bytes (4 = float32, 8 = float64)
 ///     u64      counter (caller-defined: Adam's step count; 0 for plain weights)
 ///     u64      tensor count N
-///     N ×      { u32 name length L, L bytes of name (UTF-8, no terminator), i64 rows, i64 cols }
+///     N ×      { u32 name length L, L bytes of name (UTF-8, no terminator), i64 rows, i64 cols,
+///                u32 CRC-32C of the tensor's data }
+///     u32      CRC-32C of every byte above
 ///     N ×      rows · cols scalars, column-major, in header order
 ///
-/// `load` checks the magic, the version, the scalar size, the count and every name and shape
-/// against the target, and that the file is neither truncated nor longer than announced; any
-/// mismatch throws `wmloco::Error` naming the file, the tensor, the expected and the found
-/// value. `save` writes "<path>.tmp" and renames it over `path`, so a crash never leaves a
-/// half-written file under the real name.
+/// `load` checks the magic, the version, the header's checksum, the scalar size, the count and
+/// every name and shape against the target, each tensor's checksum, and that the file is neither
+/// truncated nor longer than announced; any mismatch throws `wmloco::Error` naming the file, the
+/// tensor, the expected and the found value, before the target is touched. Version 1 (the same
+/// without the checksums, written before they existed) still loads, unverified. `save` writes
+/// "<path>.tmp" and renames it over `path`, so a crash never leaves a half-written file under
+/// the real name.
 
 #include <cstdint>
 #include <cstring>
@@ -23,6 +28,7 @@
 #include <vector>
 
 #include <wmloco/core/check.hpp>
+#include <wmloco/core/checksum.hpp>
 #include <wmloco/core/file.hpp>
 #include <wmloco/nn/adam.hpp>
 #include <wmloco/nn/arena.hpp>
@@ -30,7 +36,7 @@
 namespace wmloco::nn {
 
 inline constexpr char weights_magic[8] = {'W', 'M', 'L', 'O', 'C', 'O', 'N', 'N'};
-inline constexpr std::uint32_t weights_format_version = 1;
+inline constexpr std::uint32_t weights_format_version = 2;
 
 /// One tensor of a file: its name, shape and storage (column-major).
 template <Scalar S>
@@ -70,6 +76,9 @@ struct Reader {
 template <Scalar S>
 void save_tensors(const std::string& path, const std::vector<TensorView<S>>& tensors,
                   std::uint64_t counter = 0) {
+  const auto data_bytes = [](const TensorView<S>& t) {
+    return static_cast<std::size_t>(t.rows * t.cols) * sizeof(S);
+  };
   std::string out(weights_magic, sizeof(weights_magic));
   detail::put(out, weights_format_version);
   detail::put(out, static_cast<std::uint32_t>(sizeof(S)));
@@ -80,14 +89,15 @@ void save_tensors(const std::string& path, const std::vector<TensorView<S>>& ten
     out += t.name;
     detail::put(out, static_cast<std::int64_t>(t.rows));
     detail::put(out, static_cast<std::int64_t>(t.cols));
+    detail::put(out, core::crc32c(t.data, data_bytes(t)));
   }
-  for (const auto& t : tensors)
-    out.append(reinterpret_cast<const char*>(t.data),
-               static_cast<std::size_t>(t.rows * t.cols) * sizeof(S));
+  detail::put(out, core::crc32c(out));
+  for (const auto& t : tensors) out.append(reinterpret_cast<const char*>(t.data), data_bytes(t));
   core::write_file_atomic(path, out);
 }
 
-/// Reads `path` into the given tensors, checking every name and shape. \return the counter
+/// Reads `path` into the given tensors, checking every name, shape and checksum; the tensors
+/// are written only once the whole file has passed. \return the counter
 template <Scalar S>
 std::uint64_t load_tensors(const std::string& path, const std::vector<TensorView<S>>& tensors) {
   const std::string bytes = core::read_file(path, "weights file");
@@ -97,34 +107,72 @@ std::uint64_t load_tensors(const std::string& path, const std::vector<TensorView
                  "'", path, "' is not a wmloco weights file (bad magic)");
   r.pos = sizeof(weights_magic);
   const auto version = r.get<std::uint32_t>("version");
-  WMLOCO_REQUIRE(version == weights_format_version, "weights file '", path, "': format version ",
-                 version, ", expected ", weights_format_version);
+  WMLOCO_REQUIRE(version == 1 || version == weights_format_version, "weights file '", path,
+                 "': format version ", version, ", expected ", weights_format_version);
+  const bool checked = version >= 2;
   const auto scalar = r.get<std::uint32_t>("scalar size");
-  WMLOCO_REQUIRE(scalar == sizeof(S), "weights file '", path, "': scalar size ", scalar,
-                 " bytes, expected ", sizeof(S));
   const auto counter = r.get<std::uint64_t>("counter");
   const auto count = r.get<std::uint64_t>("tensor count");
-  WMLOCO_REQUIRE(count == tensors.size(), "weights file '", path, "': ", count,
-                 " tensors, expected ", tensors.size());
-  for (const auto& t : tensors) {
+  // the header as written, checked against its checksum before any of it is believed
+  struct Entry {
+    std::string name;
+    std::int64_t rows = 0, cols = 0;
+    std::uint32_t crc = 0;
+  };
+  std::vector<Entry> header;
+  const std::size_t most = (bytes.size() - r.pos) / 20;  // an entry takes >= 20 bytes
+  WMLOCO_REQUIRE(count <= most, "weights file '", path, "': announces ", count,
+                 " tensors, more than its ", bytes.size(), " bytes can hold (corrupt or truncated)");
+  for (std::uint64_t i = 0; i < count; ++i) {
+    Entry e;
     const auto len = r.get<std::uint32_t>("name length");
     WMLOCO_REQUIRE(r.pos + len <= bytes.size(), "weights file '", path,
-                   "' is truncated (in the name of tensor '", t.name, "')");
-    const std::string name = bytes.substr(r.pos, len);
+                   "' is truncated or corrupt (in the name of tensor ", i, ")");
+    e.name = bytes.substr(r.pos, len);
     r.pos += len;
-    WMLOCO_REQUIRE(name == t.name, "weights file '", path, "': found tensor '", name,
-                   "' where '", t.name, "' was expected");
-    const auto rows = r.get<std::int64_t>("rows");
-    const auto cols = r.get<std::int64_t>("cols");
-    WMLOCO_REQUIRE(rows == t.rows && cols == t.cols, "weights file '", path, "': tensor '", name,
-                   "' has shape ", rows, "x", cols, ", expected ", t.rows, "x", t.cols);
+    e.rows = r.get<std::int64_t>("rows");
+    e.cols = r.get<std::int64_t>("cols");
+    if (checked) e.crc = r.get<std::uint32_t>("tensor checksum");
+    header.push_back(std::move(e));
   }
+  if (checked) {
+    const std::uint32_t computed = core::crc32c(bytes.data(), r.pos);
+    const auto stored = r.get<std::uint32_t>("header checksum");
+    WMLOCO_REQUIRE(stored == computed, "weights file '", path,
+                   "': the header does not match its checksum (stored ", core::hex8(stored),
+                   ", computed ", core::hex8(computed), "): the file is corrupt");
+  }
+  WMLOCO_REQUIRE(scalar == sizeof(S), "weights file '", path, "': scalar size ", scalar,
+                 " bytes, expected ", sizeof(S));
+  WMLOCO_REQUIRE(count == tensors.size(), "weights file '", path, "': ", count,
+                 " tensors, expected ", tensors.size());
   std::size_t need = r.pos;
-  for (const auto& t : tensors) need += static_cast<std::size_t>(t.rows * t.cols) * sizeof(S);
+  for (std::size_t i = 0; i < tensors.size(); ++i) {
+    const auto& t = tensors[i];
+    const auto& e = header[i];
+    WMLOCO_REQUIRE(e.name == t.name, "weights file '", path, "': found tensor '", e.name,
+                   "' where '", t.name, "' was expected");
+    WMLOCO_REQUIRE(e.rows == t.rows && e.cols == t.cols, "weights file '", path, "': tensor '",
+                   e.name, "' has shape ", e.rows, "x", e.cols, ", expected ", t.rows, "x",
+                   t.cols);
+    need += static_cast<std::size_t>(t.rows * t.cols) * sizeof(S);
+  }
   WMLOCO_REQUIRE(bytes.size() >= need, "weights file '", path, "' is truncated: ", bytes.size(),
                  " bytes, the header announces ", need);
   WMLOCO_REQUIRE(bytes.size() == need, "weights file '", path, "' has ", bytes.size() - need,
                  " trailing bytes after the announced data");
+  if (checked) {
+    std::size_t at = r.pos;
+    for (std::size_t i = 0; i < tensors.size(); ++i) {
+      const std::size_t n = static_cast<std::size_t>(tensors[i].rows * tensors[i].cols) * sizeof(S);
+      const std::uint32_t computed = core::crc32c(bytes.data() + at, n);
+      WMLOCO_REQUIRE(computed == header[i].crc, "weights file '", path, "': tensor '",
+                     header[i].name, "' does not match its checksum (stored ",
+                     core::hex8(header[i].crc), ", computed ", core::hex8(computed),
+                     "): the file is corrupt");
+      at += n;
+    }
+  }
   for (const auto& t : tensors) {
     const std::size_t n = static_cast<std::size_t>(t.rows * t.cols) * sizeof(S);
     std::memcpy(t.data, bytes.data() + r.pos, n);

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iostream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -106,27 +107,30 @@ class Runner {
     return model_.cfg.ppo.steps_per_env * env_.num_envs();
   }
 
-  /// Saves the agent and trainer (and the env, when it is checkpointable) into `dir`. Without
-  /// an env checkpoint, a resumed run restarts every episode: the weights continue exactly, the
-  /// experience does not.
+  /// Saves the agent and trainer (and the env, when it is checkpointable) into `dir`, as one
+  /// unit: the checkpoint it replaces stays beside it as "<dir>.prev" (core::replace_directory).
+  /// Without an env checkpoint, a resumed run restarts every episode: the weights continue
+  /// exactly, the experience does not.
   void save(const std::string& dir) {
-    agent::save_checkpoint(dir, model_, trainer_);
-    if constexpr (CheckpointableEnv<E>) env_.save_state(dir, obs_);
+    core::replace_directory(dir, [&](const std::string& tmp) {
+      agent::save_checkpoint(tmp, model_, trainer_);
+      if constexpr (CheckpointableEnv<E>) env_.save_state(tmp, obs_);
+    });
   }
-  void load(const std::string& dir) {
-    agent::load_checkpoint(dir, model_, trainer_);
-    env_steps_ = trainer_.iteration * steps_per_iteration();
-    if constexpr (CheckpointableEnv<E>) {
-      env_.load_state(dir, obs_);
-    } else {
-      // the envs restart their episodes: so must the agent's memory of them
-      std::vector<Index> all(static_cast<std::size_t>(env_.num_envs()));
-      for (Index e = 0; e < env_.num_envs(); ++e) all[static_cast<std::size_t>(e)] = e;
-      agent::reset(model_, trainer_.actor, all);
-      trainer_.start.setOnes();
-      trainer_.last_reward.setZero();
-      env_.reset_all(obs_);
+  /// Restores `dir`; when it is missing or refused (corrupt, cut short), the previous
+  /// checkpoint "<dir>.prev" instead, saying so. \return the directory it restored
+  std::string load(const std::string& dir) {
+    const std::string prev = core::previous_directory(dir);
+    try {
+      load_from(dir);
+      return dir;
+    } catch (const Error& e) {
+      if (!std::filesystem::exists(prev + "/state.json")) throw;
+      std::cerr << "warning: checkpoint '" << dir << "' cannot be restored (" << e.what()
+                << "); restoring the previous one, '" << prev << "'\n";
     }
+    load_from(prev);
+    return prev;
   }
 
   /// One iteration: collection, returns, update. Returns its log.
@@ -204,15 +208,37 @@ class Runner {
       const double per_it = log.elapsed_s / double(trainer_.iteration - first);
       log.eta_s = per_it * double(cfg_.iterations - trainer_.iteration);
       on_log(log);
-      if (trainer_.iteration % cfg_.save_interval == 0) save(cfg_.run_dir + "/checkpoint");
+      const bool saved = trainer_.iteration % cfg_.save_interval == 0;
+      if (saved) save(cfg_.run_dir + "/checkpoint");
       if ((stop != nullptr && stop->load()) ||
-          (cfg_.time_budget_s > 0 && log.elapsed_s + per_it > cfg_.time_budget_s))
-        break;
+          (cfg_.time_budget_s > 0 && log.elapsed_s + per_it > cfg_.time_budget_s)) {
+        if (!saved) save(cfg_.run_dir + "/checkpoint");
+        return;
+      }
     }
-    save(cfg_.run_dir + "/checkpoint");
+    // (the loop's last iteration saved, unless the run was already complete)
+    if (trainer_.iteration == first || trainer_.iteration % cfg_.save_interval != 0)
+      save(cfg_.run_dir + "/checkpoint");
   }
 
  private:
+  void load_from(const std::string& dir) {
+    WMLOCO_REQUIRE(std::filesystem::exists(dir + "/state.json"), "no checkpoint in '", dir, "'");
+    agent::load_checkpoint(dir, model_, trainer_);
+    env_steps_ = trainer_.iteration * steps_per_iteration();
+    if constexpr (CheckpointableEnv<E>) {
+      env_.load_state(dir, obs_);
+    } else {
+      // the envs restart their episodes: so must the agent's memory of them
+      std::vector<Index> all(static_cast<std::size_t>(env_.num_envs()));
+      for (Index e = 0; e < env_.num_envs(); ++e) all[static_cast<std::size_t>(e)] = e;
+      agent::reset(model_, trainer_.actor, all);
+      trainer_.start.setOnes();
+      trainer_.last_reward.setZero();
+      env_.reset_all(obs_);
+    }
+  }
+
   agent::ObservationView<S> view() const {
     auto m = [](const MatX<S>& x) { return ConstMatMap<S>(x.data(), x.rows(), x.cols()); };
     return {m(obs_.proprio), m(obs_.depth), m(obs_.command), m(obs_.privileged)};

@@ -24,6 +24,8 @@
 #include <vector>
 
 #include <wmloco/core/check.hpp>
+#include <wmloco/core/checksum.hpp>
+#include <wmloco/core/file.hpp>
 
 namespace wmloco::train {
 
@@ -83,10 +85,13 @@ class Settings {
                    assignment, "'");
     set(trim(assignment.substr(0, eq)), trim(assignment.substr(eq + 1)));
   }
-  /// A file of `key = value` lines; '#' starts a comment. Errors name the file and line.
+  /// A file of `key = value` lines; '#' starts a comment. Errors name the file and line. A file
+  /// that `save_file` wrote is checked against its seal first.
   void load_file(const std::string& path) {
-    std::ifstream in(path);
-    WMLOCO_REQUIRE(in.good(), "cannot open config file '", path, "'");
+    const std::string text = core::read_file(path, "config file");
+    core::verify_text(text, path,
+                      "if you edited it on purpose, delete its last line (the '# crc32c:' seal)");
+    std::istringstream in(text);
     std::string line;
     int number = 0;
     while (std::getline(in, line)) {
@@ -100,6 +105,13 @@ class Settings {
         WMLOCO_REQUIRE(false, path, ":", number, ": ", e.what());
       }
     }
+  }
+  /// Writes `comment` (a '#' line), `dump()` and a CRC-32C seal line to `path` atomically.
+  void save_file(const std::string& path, const std::string& comment) const {
+    std::string text = "# " + comment + "\n" + dump() + "# " + std::string(core::seal_placeholder) +
+                       " (the checksum of this file: edit it, and delete this line)\n";
+    core::seal_text(text);
+    core::write_file_atomic(path, text);
   }
   /// The resolved configuration: every key with its value, then the forwarded assignments.
   std::string dump() const {
