@@ -11,6 +11,7 @@ option(WMLOCO_BUILD_BENCHMARKS "Build the microbenchmarks (never run by ctest)" 
 option(WMLOCO_SANITIZE "Build tests and examples with AddressSanitizer + UBSan" OFF)
 option(WMLOCO_NATIVE "Compile benchmarks and example programs with -march=native" ON)
 option(WMLOCO_WERROR "Treat warnings as errors in our own targets" OFF)
+option(WMLOCO_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; ASan + UBSan)" OFF)
 
 # dependencies of the headers: found here at the top level, since imported targets are
 # directory-scoped (a find_package inside tests/ would not reach benchmarks/)

@@ -26,6 +26,7 @@ foreach(source ${example_sources})
 endforeach()
 # the named flat-ground configuration's path: blind agent, flat schedule, flat protocol
 wmloco_add_smoke_test(train.flat train --config flat)
+wmloco_add_smoke_test(train.stairs train --config stairs)
 # the shipped walking policy still walks with this code: the flat protocol's bars, in full
 if(BUILD_TESTING AND WMLOCO_BUILD_TESTS)
   add_test(NAME example.evaluate.pretrained_g1_flat_ppo
@@ -33,6 +34,11 @@ if(BUILD_TESTING AND WMLOCO_BUILD_TESTS)
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(example.evaluate.pretrained_g1_flat_ppo PROPERTIES LABELS "example"
     PASS_REGULAR_EXPRESSION "flat bars [^\n]*: met")
+  # kill -9 at random moments, resume each time: the final weights are an uninterrupted run's
+  add_test(NAME example.train.crash_safety
+           COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/crash_safety.sh 3 ${PROJECT_BINARY_DIR} small)
+  set_tests_properties(example.train.crash_safety PROPERTIES LABELS "example"
+    PASS_REGULAR_EXPRESSION "final weights exact")
   add_test(NAME example.evaluate.pretrained_unknown_lists_shipped
            COMMAND evaluate --pretrained no_such_policy)
   set_tests_properties(example.evaluate.pretrained_unknown_lists_shipped PROPERTIES

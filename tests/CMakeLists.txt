@@ -27,6 +27,27 @@ foreach(dir ${module_dirs})
     PROPERTIES LABELS "unit;${module}")
 endforeach()
 
+# fuzz targets (tests/fuzz/*_fuzz.cpp): every one replays its committed corpus under CTest with
+# any compiler ("fuzz.<target>.corpus"); with -DWMLOCO_FUZZ=ON (clang) each is also a libFuzzer
+# binary, wmloco_fuzz_<target>, built with ASan + UBSan (scripts/fuzz.sh runs them)
+file(GLOB fuzz_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/*_fuzz.cpp)
+foreach(source ${fuzz_sources})
+  get_filename_component(name ${source} NAME_WE)
+  string(REGEX REPLACE "_fuzz$" "" fuzz_target ${name})
+  add_executable(wmloco_replay_${fuzz_target} ${source} fuzz/replay_main.cpp)
+  target_link_libraries(wmloco_replay_${fuzz_target} PRIVATE wmloco_dev)
+  add_test(NAME fuzz.${fuzz_target}.corpus COMMAND wmloco_replay_${fuzz_target}
+           ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${fuzz_target})
+  set_tests_properties(fuzz.${fuzz_target}.corpus PROPERTIES LABELS "fuzz")
+  if(WMLOCO_FUZZ)
+    add_executable(wmloco_fuzz_${fuzz_target} ${source})
+    target_link_libraries(wmloco_fuzz_${fuzz_target} PRIVATE wmloco_dev)
+    target_compile_options(wmloco_fuzz_${fuzz_target} PRIVATE
+      -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+    target_link_options(wmloco_fuzz_${fuzz_target} PRIVATE -fsanitize=fuzzer,address,undefined)
+  endif()
+endforeach()
+
 # project-level checks: every public header on its own, the include graph, the installed package
 wmloco_add_header_checks(wmloco_header_check ${PROJECT_SOURCE_DIR}/include)
 add_test(NAME project.headers_compile_alone

@@ -1,5 +1,10 @@
 #include <catch2/catch.hpp>
 
+#include <cstring>
+#include <filesystem>
+
+#include <wmloco/core/file.hpp>
+#include <wmloco/core/state_file.hpp>
 #include <wmloco/rewards/terms/terrain.hpp>
 
 #include "rewards/make_inputs.hpp"
@@ -204,4 +209,71 @@ TEST_CASE("stones: the stone count is fixed for a run", "[rewards][stones]") {
   eval(stones, in);
   const auto more = make_inputs(1, 12, 3, 3);
   CHECK_THROWS_WITH(eval(stones, more), Catch::Contains("stone count changed from 2 to 3"));
+}
+
+TEST_CASE("tread state saves and restores; a version-1 file (bool flags, padded) still loads",
+          "[rewards][tread][state]") {
+  const auto path = (std::filesystem::temp_directory_path() / "wmloco_tread_state.bin").string();
+  StairTreadSequence<double> a, b;
+  a.resize(2);
+  b.resize(2);
+  a.state[1] = {3, 1, 0, 1, 1, 0.5, 12.0, 4, 2};
+  core::StateWriter w;
+  a.state_fields(w);
+  w.save(path);
+  core::StateReader r(path);
+  b.state_fields(r);
+  r.finish();
+  CHECK(std::memcmp(b.state.data(), a.state.data(), sizeof(a.state[0]) * 2) == 0);
+
+  // version 1, by hand: per env {i64 k, bool open, bool armed, 2 pad, i32 required, i32 foot,
+  // 4 pad, f64 credit, f64 tau, i32 elapsed, i32 held} = 48 bytes
+  const auto put = [](std::string& out, auto v) {
+    out.append(reinterpret_cast<const char*>(&v), sizeof(v));
+  };
+  std::string v1("WMLOCOST", 8);
+  put(v1, std::uint32_t{1});
+  put(v1, std::uint64_t{1});
+  put(v1, std::uint32_t{5});
+  v1 += "state";
+  put(v1, std::uint32_t{48});
+  put(v1, std::int64_t{2});
+  put(v1, std::int64_t{1});
+  for (int e = 0; e < 2; ++e) {
+    put(v1, std::int64_t{e + 1});
+    v1 += std::string{char(e), char(1 - e), '\x7f', '\x7f'};  // flags, then padding garbage
+    put(v1, std::int32_t{e - 1});
+    put(v1, std::int32_t{e});
+    v1 += std::string(4, '\x55');
+    put(v1, 0.25 * (e + 1));
+    put(v1, 10.0 + e);
+    put(v1, std::int32_t{7 + e});
+    put(v1, std::int32_t{e});
+  }
+  core::write_file_atomic(path, v1);
+  core::StateReader old(path);
+  StairTreadSequence<double> c;
+  c.resize(2);
+  c.state_fields(old);
+  old.finish();
+  CHECK(c.state[1].k == 2);
+  CHECK(c.state[1].open == 1);
+  CHECK(c.state[1].armed == 0);
+  CHECK(c.state[0].required == -1);
+  CHECK(c.state[1].foot == 1);
+  CHECK(c.state[1].credit == 0.5);
+  CHECK(c.state[1].tau == 11.0);
+  CHECK(c.state[1].elapsed == 8);
+  CHECK(c.state[1].held == 1);
+
+  // a state that would index outside the feet is refused, not used
+  a.state[0].foot = 7;
+  core::StateWriter bad;
+  a.state_fields(bad);
+  bad.save(path);
+  core::StateReader rb(path);
+  CHECK_THROWS_WITH(b.state_fields(rb), Catch::Contains("stair_tread_sequence: a saved env state "
+                                                        "is invalid") &&
+                                            Catch::Contains("foot 7"));
+  std::filesystem::remove(path);
 }

@@ -4,6 +4,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <wmloco/core/file.hpp>
 #include <wmloco/core/state_file.hpp>
 #include <wmloco/train.hpp>
 
@@ -188,6 +189,74 @@ TEST_CASE("a slower world model (rssm.interval 5) resumes exactly too: the phase
   auto a_cfg = small_agent(agent::Method::wmloco);
   a_cfg.world_model.interval = 5;
   check_resume_is_exact("wmloco_train_resume_5", a_cfg);
+}
+
+TEST_CASE("a corrupt or missing latest checkpoint falls back to the previous one, exactly",
+          "[train][resume]") {
+  namespace fs = std::filesystem;
+  const auto a_cfg = small_agent(agent::Method::ppo);
+  const auto dir = (fs::temp_directory_path() / "wmloco_train_fallback").string();
+  fs::remove_all(dir);
+  train::Config cfg;
+  cfg.iterations = 4;
+  cfg.save_interval = 2;
+  cfg.run_dir = dir + "/straight";
+  PlaneEnv straight_env(16);
+  train::Runner straight(cfg, a_cfg, straight_env, plane_library());
+  straight.run([](const train::IterationLog&) {});
+  // a run that saved at 2 and 4: checkpoint/ is iteration 4, checkpoint.prev/ iteration 2
+  auto saved_twice = cfg;
+  saved_twice.run_dir = dir + "/run";
+  PlaneEnv run_env(16);
+  train::Runner run(saved_twice, a_cfg, run_env, plane_library());
+  run.run([](const train::IterationLog&) {});
+  const std::string latest = saved_twice.run_dir + "/checkpoint";
+  REQUIRE(fs::exists(latest + ".prev/state.json"));
+  CHECK_FALSE(fs::exists(latest + ".tmp"));
+
+  const auto resume_from = [&](std::int64_t expect_iteration) {
+    PlaneEnv env(16);
+    auto rest = cfg;
+    rest.run_dir = dir + "/rest";
+    train::Runner resumed(rest, a_cfg, env, plane_library());
+    const std::string restored = resumed.load(latest);
+    CHECK(resumed.iteration() == expect_iteration);
+    resumed.run([](const train::IterationLog&) {});
+    CHECK(resumed.model().arena.values() == straight.model().arena.values());
+    return restored;
+  };
+  SECTION("one flipped bit in the latest tensors") {
+    std::string bytes = core::read_file(latest + "/tensors.bin");
+    bytes[bytes.size() / 2] = static_cast<char>(bytes[bytes.size() / 2] ^ 4);
+    core::write_file_atomic(latest + "/tensors.bin", bytes);
+    CHECK(resume_from(2) == latest + ".prev");
+  }
+  SECTION("an edited state.json") {
+    std::string text = core::read_file(latest + "/state.json");
+    text.replace(text.find("\"iteration\": 4"), 14, "\"iteration\": 3");
+    core::write_file_atomic(latest + "/state.json", text);
+    CHECK(resume_from(2) == latest + ".prev");
+  }
+  SECTION("killed between the two renames: no checkpoint/, only checkpoint.prev/") {
+    fs::remove_all(latest);
+    CHECK(resume_from(2) == latest + ".prev");
+  }
+  SECTION("an intact latest checkpoint is the one restored") {
+    CHECK(resume_from(4) == latest);
+  }
+  SECTION("both damaged: the error names the latest's file") {
+    for (const std::string d : {latest, latest + ".prev"}) {
+      std::string bytes = core::read_file(d + "/plane_env.bin");
+      bytes[20] = static_cast<char>(bytes[20] ^ 1);
+      core::write_file_atomic(d + "/plane_env.bin", bytes);
+    }
+    PlaneEnv env(16);
+    train::Runner resumed(cfg, a_cfg, env, plane_library());
+    CHECK_THROWS_WITH(resumed.load(latest),
+                      Catch::Contains("checkpoint.prev/plane_env.bin") &&
+                          Catch::Contains("does not match its checksum"));
+  }
+  fs::remove_all(dir);
 }
 
 TEST_CASE("the runner trains both methods from the same code and logs every term",

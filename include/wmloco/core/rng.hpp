@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numbers>
+#include <type_traits>
 
 #include <wmloco/core/check.hpp>
 #include <wmloco/core/eigen.hpp>
@@ -34,8 +35,10 @@ class Rng {
     std::uint64_t counter = 0;
     std::uint32_t used = 4;  ///< outputs of the current block already consumed (4 = none left)
     std::array<std::uint32_t, 4> block{};
+    std::uint32_t unused = 0;  ///< what would be padding: state files copy these bytes
     bool operator==(const State&) const = default;
   };
+  static_assert(std::has_unique_object_representations_v<State>, "State must hold no padding");
 
   /// \param seed  experiment seed
   /// \param stream independent stream id (e.g. a purpose tag); distinct ids give distinct keys

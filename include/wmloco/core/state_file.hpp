@@ -98,7 +98,10 @@ class StateWriter {
 class StateReader {
  public:
   explicit StateReader(const std::string& path)
-      : path_(path), bytes_(read_file(path, "state file")) {
+      : StateReader(read_file(path, "state file"), path) {}
+  /// Reads the bytes of a state file; `source` names it in errors.
+  StateReader(std::string bytes, std::string source)
+      : path_(std::move(source)), bytes_(std::move(bytes)) {
     WMLOCO_REQUIRE(bytes_.size() >= sizeof(state_magic) &&
                        std::memcmp(bytes_.data(), state_magic, sizeof(state_magic)) == 0,
                    "'", path_, "' is not a wmloco state file (bad magic)");
@@ -124,6 +127,9 @@ class StateReader {
   void field(std::string_view name, Eigen::PlainObjectBase<D>& m) {
     read(name, sizeof(typename D::Scalar), m.rows(), m.cols(), m.data());
   }
+
+  /// The file's format version (a field whose layout changed reads older files its own way).
+  std::uint32_t format_version() const { return checked_ ? 2u : 1u; }
 
   /// Throws unless every field of the file has been read.
   void finish() const {
@@ -157,7 +163,8 @@ class StateReader {
       std::memcpy(&elem, bytes_.data() + at + 4 + len, 4);
       std::memcpy(&rows, bytes_.data() + at + 8 + len, 8);
       std::memcpy(&cols, bytes_.data() + at + 16 + len, 8);
-      where = "field '" + name + "'";
+      where = "field '" + name + "' (" + std::to_string(i + 1) + " of " +
+              std::to_string(count_) + ")";
       const auto limit = static_cast<std::int64_t>(bytes_.size());
       if (rows < 0 || cols < 0 || elem > bytes_.size() || rows > limit || cols > limit ||
           (cols > 0 && rows > limit / cols))
@@ -168,7 +175,7 @@ class StateReader {
       std::memcpy(&field_crc, bytes_.data() + at + size, 4);
       if (field_crc != crc32c(bytes_.data() + at, size)) break;
       at += size + 4;
-      where = "the bytes after field '" + name + "'";
+      where = "the bytes after field '" + name + "'";  // (a later field, or the file's end)
     }
     WMLOCO_REQUIRE(false, "state file '", path_, "' does not match its checksum (stored ",
                    hex8(stored), ", computed ", hex8(computed), "; first damage in ", where,
@@ -233,6 +240,11 @@ struct PrefixedArchive {
   template <class... T>
   void field(std::string_view name, T&&... value) {
     inner.field(prefix + std::string(name), std::forward<T>(value)...);
+  }
+  std::uint32_t format_version() const
+    requires requires(const Archive& x) { x.format_version(); }
+  {
+    return inner.format_version();
   }
 };
 

@@ -96,11 +96,12 @@ void save_tensors(const std::string& path, const std::vector<TensorView<S>>& ten
   core::write_file_atomic(path, out);
 }
 
-/// Reads `path` into the given tensors, checking every name, shape and checksum; the tensors
-/// are written only once the whole file has passed. \return the counter
+/// Reads the bytes of a weights file (`path` names it in errors) into the given tensors,
+/// checking every name, shape and checksum; the tensors are written only once the whole file
+/// has passed. \return the counter
 template <Scalar S>
-std::uint64_t load_tensors(const std::string& path, const std::vector<TensorView<S>>& tensors) {
-  const std::string bytes = core::read_file(path, "weights file");
+std::uint64_t read_tensors(const std::string& bytes, const std::string& path,
+                           const std::vector<TensorView<S>>& tensors) {
   detail::Reader r{bytes, path};
   WMLOCO_REQUIRE(bytes.size() >= sizeof(weights_magic) &&
                      std::memcmp(bytes.data(), weights_magic, sizeof(weights_magic)) == 0,
@@ -179,6 +180,12 @@ std::uint64_t load_tensors(const std::string& path, const std::vector<TensorView
     r.pos += n;
   }
   return counter;
+}
+
+/// Reads the weights file `path` into the given tensors (see `read_tensors`). \return the counter
+template <Scalar S>
+std::uint64_t load_tensors(const std::string& path, const std::vector<TensorView<S>>& tensors) {
+  return read_tensors(core::read_file(path, "weights file"), path, tensors);
 }
 
 /// The arena's tensors as views of its value buffer.

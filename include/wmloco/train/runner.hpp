@@ -15,6 +15,7 @@
 #include <vector>
 
 #include <wmloco/agent.hpp>
+#include <wmloco/core/state_file.hpp>
 #include <wmloco/env/interface.hpp>
 #include <wmloco/train/log.hpp>
 
@@ -115,6 +116,9 @@ class Runner {
     core::replace_directory(dir, [&](const std::string& tmp) {
       agent::save_checkpoint(tmp, model_, trainer_);
       if constexpr (CheckpointableEnv<E>) env_.save_state(tmp, obs_);
+      core::StateWriter w;
+      statistics_fields(w);
+      w.save(tmp + "/runner_state.bin");
     });
   }
   /// Restores `dir`; when it is missing or refused (corrupt, cut short), the previous
@@ -226,9 +230,17 @@ class Runner {
     WMLOCO_REQUIRE(std::filesystem::exists(dir + "/state.json"), "no checkpoint in '", dir, "'");
     agent::load_checkpoint(dir, model_, trainer_);
     env_steps_ = trainer_.iteration * steps_per_iteration();
+    // the logged episode statistics (absent from checkpoints written before they were kept)
+    if (std::filesystem::exists(dir + "/runner_state.bin")) {
+      core::StateReader r(dir + "/runner_state.bin");
+      statistics_fields(r);
+      r.finish();
+    }
     if constexpr (CheckpointableEnv<E>) {
       env_.load_state(dir, obs_);
     } else {
+      episode_return_.setZero();
+      episode_length_.setZero();
       // the envs restart their episodes: so must the agent's memory of them
       std::vector<Index> all(static_cast<std::size_t>(env_.num_envs()));
       for (Index e = 0; e < env_.num_envs(); ++e) all[static_cast<std::size_t>(e)] = e;
@@ -242,6 +254,20 @@ class Runner {
   agent::ObservationView<S> view() const {
     auto m = [](const MatX<S>& x) { return ConstMatMap<S>(x.data(), x.rows(), x.cols()); };
     return {m(obs_.proprio), m(obs_.depth), m(obs_.command), m(obs_.privileged)};
+  }
+
+  /// What the log's running means need to continue exactly: the episodes under way and the
+  /// window of finished ones.
+  template <class Archive>
+  void statistics_fields(Archive& a) {
+    std::vector<double> returns(returns_.begin(), returns_.end()),
+        lengths(lengths_.begin(), lengths_.end());
+    a.field("episode_return", episode_return_);
+    a.field("episode_length", episode_length_);
+    a.field("finished_returns", returns, /*resize=*/true);
+    a.field("finished_lengths", lengths, /*resize=*/true);
+    returns_.assign(returns.begin(), returns.end());
+    lengths_.assign(lengths.begin(), lengths.end());
   }
 
   static double mean(const std::deque<double>& d) {

@@ -87,8 +87,9 @@ class Settings {
   }
   /// A file of `key = value` lines; '#' starts a comment. Errors name the file and line. A file
   /// that `save_file` wrote is checked against its seal first.
-  void load_file(const std::string& path) {
-    const std::string text = core::read_file(path, "config file");
+  void load_file(const std::string& path) { load_text(core::read_file(path, "config file"), path); }
+  /// The text of a config file; `path` names it in errors.
+  void load_text(const std::string& text, const std::string& path) {
     core::verify_text(text, path,
                       "if you edited it on purpose, delete its last line (the '# crc32c:' seal)");
     std::istringstream in(text);

@@ -64,11 +64,12 @@ struct StairTreadSequence {
   S tau_max = S(50);             ///< upper clip of τ (control steps)
   S hold_fraction = S(0.3);      ///< contact must be held ≥ hold_fraction·τ frames
 
-  /// Per-env sequence state.
+  /// Per-env sequence state. Saved as raw bytes (core/state_file.hpp), so it has no padding:
+  /// the flags are ints, and a checkpoint's bytes depend on the state alone.
   struct EnvState {
     Index k = 0;         ///< current region index
-    bool open = false;   ///< the window of R_k is open
-    bool armed = true;   ///< a landing on R_k may open a window
+    int open = 0;        ///< the window of R_k is open
+    int armed = 1;       ///< a landing on R_k may open a window
     int required = -1;   ///< foot alternation requires on R_k (−1: either)
     int foot = 0;        ///< sequence foot s of the open window
     S credit = S(1);     ///< 1, or the wrong-foot credit
@@ -76,12 +77,41 @@ struct StairTreadSequence {
     int elapsed = 0;     ///< frames since the window opened (1 on the opening frame)
     int held = 0;        ///< consecutive frames with ρ_seq ≥ c_min
   };
+  static_assert(sizeof(EnvState) == sizeof(Index) + 6 * sizeof(int) + 2 * sizeof(S),
+                "EnvState must not hold padding bytes");
   std::vector<EnvState> state;  ///< [N]
 
   void resize(Index n) { state.assign(static_cast<std::size_t>(n), EnvState{}); }
   template <class Archive>
   void state_fields(Archive& a) {
-    a.field("state", state);
+    if constexpr (requires { a.format_version(); }) {
+      if (a.format_version() == 1) {  // before the flags were ints: the natural (padded) layout
+        struct Padded {
+          Index k;
+          bool open, armed;
+          int required, foot;
+          S credit, tau;
+          int elapsed, held;
+        };
+        std::vector<Padded> old(state.size());
+        a.field("state", old);
+        for (std::size_t j = 0; j < old.size(); ++j) {
+          const Padded& o = old[j];
+          state[j] = {o.k, o.open, o.armed, o.required, o.foot, o.credit, o.tau, o.elapsed, o.held};
+        }
+      } else {
+        a.field("state", state);
+      }
+      for (const EnvState& st : state)  // a state read from a file indexes the regions and feet
+        WMLOCO_REQUIRE(st.k >= 0 && (st.open == 0 || st.open == 1) &&
+                           (st.armed == 0 || st.armed == 1) && st.required >= -1 &&
+                           st.required <= 1 && (st.foot == 0 || st.foot == 1),
+                       "stair_tread_sequence: a saved env state is invalid (k ", st.k, ", open ",
+                       st.open, ", armed ", st.armed, ", required ", st.required, ", foot ",
+                       st.foot, ")");
+    } else {
+      a.field("state", state);
+    }
   }
   void reset(const EnvMask& mask) {
     for (Index j = 0; j < mask.size(); ++j)
