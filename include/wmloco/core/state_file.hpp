@@ -120,7 +120,13 @@ class StateReader {
   }
   template <StateValue T>
   void field(std::string_view name, std::vector<T>& v, bool resize = false) {
-    if (resize) v.resize(static_cast<std::size_t>(peek_rows(name)));
+    if (resize) {
+      const auto rows = peek_rows(name);
+      WMLOCO_REQUIRE(rows >= 0 && static_cast<std::uint64_t>(rows) <= bytes_.size() / sizeof(T),
+                     "state file '", path_, "': field '", name, "' announces ", rows,
+                     " elements, more than the file holds (corrupt or truncated)");
+      v.resize(static_cast<std::size_t>(rows));
+    }
     read(name, sizeof(T), static_cast<std::int64_t>(v.size()), 1, v.data());
   }
   template <class D>

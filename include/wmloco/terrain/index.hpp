@@ -134,10 +134,13 @@ class BoxIndex {
     }
     origin_ = bounds_.lo.template head<2>();
     const Vec2<S> ext = bounds_.hi.template head<2>() - origin_;
-    nx_ = std::max(1, static_cast<int>(std::floor(ext.x() * inv_cell_)) + 1);
-    ny_ = std::max(1, static_cast<int>(std::floor(ext.y() * inv_cell_)) + 1);
-    WMLOCO_REQUIRE(double(nx_) * double(ny_) < 5.0e7, "index grid of ", nx_, " x ", ny_,
-                   " cells is too fine; raise cell_size (", cell_size, ")");
+    // the cell counts in floating point first: a huge extent must not overflow the cast to int
+    const double gx = std::floor(double(ext.x() * inv_cell_)) + 1,
+                 gy = std::floor(double(ext.y() * inv_cell_)) + 1;
+    WMLOCO_REQUIRE(std::isfinite(gx) && std::isfinite(gy) && gx * gy < 5.0e7, "index grid of ",
+                   gx, " x ", gy, " cells is too fine; raise cell_size (", cell_size, ")");
+    nx_ = std::max(1, static_cast<int>(gx));
+    ny_ = std::max(1, static_cast<int>(gy));
     const std::size_t ncell = static_cast<std::size_t>(nx_) * static_cast<std::size_t>(ny_);
     std::vector<int> count(ncell + 1, 0);
     for_cells(boxes, [&](std::size_t, std::size_t c) { ++count[c + 1]; });
@@ -317,7 +320,7 @@ class BoxIndex {
     visit_rect_unique(x0, x1, y0, y1, [&](int, const Packed& b) {
       for (Points& g : scratch) {
         const auto covers = (g.x >= b.lo[0]) & (g.x <= b.hi[0]) & (g.y >= b.lo[1]) & (g.y <= b.hi[1]);
-        g.top = covers & (b.hi[2] > g.top) ? b.hi[2] : g.top;
+        g.top = (covers & (b.hi[2] > g.top)) ? b.hi[2] : g.top;
       }
     });
     for (Index i = 0; i < n; ++i) out[i] = scratch[static_cast<std::size_t>(i / lanes)].top[i % lanes];
