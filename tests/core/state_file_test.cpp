@@ -9,6 +9,8 @@
 #include <wmloco/core/rng.hpp>
 #include <wmloco/core/state_file.hpp>
 
+#include "support/bytes.hpp"
+
 using namespace wmloco;
 
 namespace {
@@ -144,19 +146,8 @@ TEST_CASE("every single flipped bit of a state file is refused, naming the field
 }
 
 TEST_CASE("a version-1 state file (before checksums) still loads", "[core][state_file]") {
-  // written here by hand, as the format's documentation describes version 1
-  const auto put = [](std::string& out, auto v) {
-    out.append(reinterpret_cast<const char*>(&v), sizeof(v));
-  };
-  std::string v1("WMLOCOST", 8);
-  put(v1, std::uint32_t{1});
-  put(v1, std::uint64_t{1});
-  put(v1, std::uint32_t{5});
-  v1 += "steps";
-  put(v1, std::uint32_t{8});
-  put(v1, std::int64_t{1});
-  put(v1, std::int64_t{1});
-  put(v1, std::int64_t{42});
+  std::string v1 = test::v1_state_file("steps", 8, 1);
+  test::put(v1, std::int64_t{42});
   const std::string path = temp_path("wmloco_state_v1.bin");
   core::write_file_atomic(path, v1);
   core::StateReader r(path);

@@ -7,6 +7,8 @@
 #include <wmloco/nn/linear.hpp>
 #include <wmloco/nn/serialize.hpp>
 
+#include "support/bytes.hpp"
+
 using namespace wmloco;
 namespace fs = std::filesystem;
 
@@ -160,9 +162,7 @@ TEST_CASE("every single flipped bit of a weights file is refused, naming the ten
 
 TEST_CASE("a version-1 weights file (before checksums) still loads", "[nn][serialize]") {
   // written here by hand, as the format's documentation describes version 1
-  const auto put = [](std::string& out, auto v) {
-    out.append(reinterpret_cast<const char*>(&v), sizeof(v));
-  };
+  using test::put;
   std::string v1("WMLOCONN", 8);
   put(v1, std::uint32_t{1});
   put(v1, std::uint32_t{4});

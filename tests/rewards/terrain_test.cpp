@@ -8,6 +8,7 @@
 #include <wmloco/rewards/terms/terrain.hpp>
 
 #include "rewards/make_inputs.hpp"
+#include "support/bytes.hpp"
 
 using namespace wmloco;
 using namespace wmloco::rewards;
@@ -228,17 +229,8 @@ TEST_CASE("tread state saves and restores; a version-1 file (bool flags, padded)
 
   // version 1, by hand: per env {i64 k, bool open, bool armed, 2 pad, i32 required, i32 foot,
   // 4 pad, f64 credit, f64 tau, i32 elapsed, i32 held} = 48 bytes
-  const auto put = [](std::string& out, auto v) {
-    out.append(reinterpret_cast<const char*>(&v), sizeof(v));
-  };
-  std::string v1("WMLOCOST", 8);
-  put(v1, std::uint32_t{1});
-  put(v1, std::uint64_t{1});
-  put(v1, std::uint32_t{5});
-  v1 += "state";
-  put(v1, std::uint32_t{48});
-  put(v1, std::int64_t{2});
-  put(v1, std::int64_t{1});
+  using test::put;
+  std::string v1 = test::v1_state_file("state", 48, 2);
   for (int e = 0; e < 2; ++e) {
     put(v1, std::int64_t{e + 1});
     v1 += std::string{char(e), char(1 - e), '\x7f', '\x7f'};  // flags, then padding garbage
