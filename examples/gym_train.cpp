@@ -208,11 +208,7 @@ int train_task(GymRunConfig& c, const train::Settings& s, const std::string& com
   c.train.iterations = std::max<std::int64_t>(1, c.steps / per_iteration);
   gym::VecEnv<Task> env(make_tasks<Task>(c, c.num_envs), c.agent.seed, c.threads);
   train::Runner runner(c.train, c.agent, env, amp::MotionLibrary{});
-  if (resume) {
-    const std::string restored = runner.load(dir + "/checkpoint");
-    std::cout << "resumed " << restored << " at iteration " << runner.iteration() << "\n";
-    examples::trim_log(dir, runner.iteration());
-  }
+  if (resume) examples::resume_run(runner, dir);
   std::signal(SIGINT, on_sigint);
   std::ofstream csv(dir + "/log.csv", resume ? std::ios::app : std::ios::trunc);
   std::vector<train::IterationLog> logs;

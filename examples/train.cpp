@@ -63,11 +63,7 @@ int train_and_evaluate(const examples::RunConfig& c, const train::Settings& s, b
   if (tc.gemm_threads == 0) tc.gemm_threads = c.env.threads;
   examples::Rig<Sim> rig(c, c.env);
   train::Runner runner(tc, c.agent, rig.task, examples::load_motion(c));
-  if (resume) {
-    const std::string restored = runner.load(dir + "/checkpoint");
-    std::cout << "resumed " << restored << " at iteration " << runner.iteration() << "\n";
-    examples::trim_log(dir, runner.iteration());
-  }
+  if (resume) examples::resume_run(runner, dir);
   std::signal(SIGINT, on_sigint);
   const bool tty = isatty(STDOUT_FILENO);
   std::ofstream csv(dir + "/log.csv", resume ? std::ios::app : std::ios::trunc);

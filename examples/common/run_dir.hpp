@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -43,6 +44,15 @@ inline void trim_log(const std::string& dir, std::int64_t iteration) {
   for (bool header = true; std::getline(in, line); header = false)
     if (header || (!line.empty() && std::stoll(line) <= iteration)) kept += line + "\n";
   core::write_file_atomic(path, kept);
+}
+
+/// Continues the run in `dir` from its checkpoint (or the previous one, see `Runner::load`),
+/// says which, and cuts its log back to the restored iteration.
+template <class Runner>
+void resume_run(Runner& runner, const std::string& dir) {
+  const std::string restored = runner.load(dir + "/checkpoint");
+  std::cout << "resumed " << restored << " at iteration " << runner.iteration() << "\n";
+  trim_log(dir, runner.iteration());
 }
 
 /// A curve: its file name and what it reads from an iteration's log.
