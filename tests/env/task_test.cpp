@@ -329,6 +329,27 @@ TEST_CASE("curriculum: up on good scores, down on poor ones", "[env]") {
   }
 }
 
+TEST_CASE("curriculum: an episode that reaches the goal is scored over its own time", "[env]") {
+  // 10-step episodes; the goal is crossed at step 3 while tracking the standing command, which
+  // scores 0.3 over T_max (a demotion) and about 1 over the episode's own 0.06 s (a promotion)
+  env::Config c = small_config(1);
+  c.termination.episode_length = 0.2;
+  c.randomization.push = false;
+  c.command.standing_share = 1.0;
+  c.terrain.curriculum.max_init_level = 0;
+  Rig r(c);
+  REQUIRE(r.task.level(0) == 0);
+  r.hold(2);
+  const auto& tile = r.task.world().tiles()[std::size_t(r.task.tile_of(0))];
+  place(r, 0, pose_at(tile.goal.x + 0.05, 4.0 + tile.origin.y(), 0.8));
+  r.hold(1);
+  REQUIRE(r.info.reason[0] == env::Termination::goal_reached);
+  CHECK(r.info.episode_xy_tracking(0) > 0.75);
+  CHECK(r.info.episode_xy_tracking(0) <= 1.0 + 1e-12);
+  CHECK(r.info.episode_yaw_tracking(0) > 0.5);
+  CHECK(r.task.level(0) == 1);
+}
+
 TEST_CASE("domain randomisation: on in training, off in evaluation", "[env]") {
   env::Config c = small_config(4);
   c.randomization.push_interval = 0.04;

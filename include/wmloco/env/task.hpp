@@ -16,8 +16,9 @@
 ///   r_xy_exp  = Σ_t exp(−‖c_xy − v_xy‖² / 0.25)·Δt / T_max,
 ///   r_yaw_exp = Σ_t exp(−(c_yaw − ω_z)² / 0.25)·Δt / T_max,
 /// base-frame velocities, T_max the episode time limit (IsaacLab's `terrain_levels_vel` input),
-/// so an episode that ends early scores low. Computed by the task itself, independent of the
-/// reward schedule.
+/// so an episode that ends early scores low — except one that reaches its goal line, which is
+/// scored over its own duration T instead of T_max (IsaacLab's tiles have no goal line; ours end
+/// the episode there). Computed by the task itself, independent of the reward schedule.
 
 #include <algorithm>
 #include <array>
@@ -813,7 +814,12 @@ class LocomotionTask {
       info.truncated[ue] = cut ? 1 : 0;
       info.terminated[ue] = cut ? 0 : 1;
       info.episode_term_sums.col(e) = sums.col(e).template cast<S>();
-      const double xy = score_xy_[ue] / t_max, yaw = score_yaw_[ue] / t_max;
+      // a tile ends at its goal line, so a crossing is scored over its own duration: over T_max
+      // a fast crossing would score below the demotion threshold and walking would move envs down
+      const double horizon =
+          r == Termination::goal_reached ? double(std::max(steps_[ue], 1L)) * dt_
+                                         : t_max;
+      const double xy = score_xy_[ue] / horizon, yaw = score_yaw_[ue] / horizon;
       info.episode_xy_tracking(e) = S(xy);
       info.episode_yaw_tracking(e) = S(yaw);
       if (cfg_.terrain.grid && !cfg_.evaluation) {
