@@ -39,6 +39,15 @@ if(BUILD_TESTING AND WMLOCO_BUILD_TESTS)
            COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/crash_safety.sh 3 ${PROJECT_BINARY_DIR} small)
   set_tests_properties(example.train.crash_safety PROPERTIES LABELS "example"
     PASS_REGULAR_EXPRESSION "final weights exact")
+  # stairs WM-LOCO with depth, started from the blind flat walker: one short iteration
+  add_test(NAME example.train.init_from_pretrained
+           COMMAND sh -c "rm -rf init_from_run && ./train --config stairs --init-from g1_flat_ppo \
+             --envs 4 --threads 1 --iterations 1 --run-dir init_from_run --no-eval \
+             --set ppo.steps_per_env=4 --set ppo.mini_batches=2 --set ppo.learning_epochs=1 \
+             --set env.terrain.rows=2 --set rssm.deter=32 --set rssm.hidden=32"
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(example.train.init_from_pretrained PROPERTIES LABELS "example"
+    PASS_REGULAR_EXPRESSION "initialised from g1_flat_ppo[^\n]*\n(.|\n)*run directory: init_from_run")
   add_test(NAME example.evaluate.pretrained_unknown_lists_shipped
            COMMAND evaluate --pretrained no_such_policy)
   set_tests_properties(example.evaluate.pretrained_unknown_lists_shipped PROPERTIES

@@ -7,7 +7,7 @@
 //   train [--method wmloco|ppo] [--terrain stairs|gap|stones|mixed|flat] [--envs N] [--threads T]
 //         [--iterations K] [--seed S] [--run-dir DIR] [--time-budget SECONDS]
 //         [--backend reference|mujoco] [--config FILE] [--set key=value ...] [--resume]
-//         [--no-eval] [--smoke]
+//         [--init-from DIR|NAME] [--no-eval] [--smoke]
 #include <atomic>
 #include <csignal>
 #include <filesystem>
@@ -31,6 +31,7 @@ constexpr const char* usage =
     "  --iterations K  --seed S  --run-dir DIR  --time-budget SECONDS\n"
     "  --backend reference|mujoco (mujoco: when built with MuJoCo)\n"
     "  --config FILE|NAME (NAME: examples/configs/NAME.cfg, e.g. flat)  --set key=value\n"
+    "  --init-from DIR|NAME (start from a trained run or shipped policy: agent::warm_start)\n"
     "  --no-eval  --smoke\n"
     "  --resume (continues DIR with its config.cfg; the command line overrides it)";
 
@@ -63,7 +64,13 @@ int train_and_evaluate(const examples::RunConfig& c, const train::Settings& s, b
   if (tc.gemm_threads == 0) tc.gemm_threads = c.env.threads;
   examples::Rig<Sim> rig(c, c.env);
   train::Runner runner(tc, c.agent, rig.task, examples::load_motion(c));
-  if (resume) examples::resume_run(runner, dir);
+  if (resume) {
+    examples::resume_run(runner, dir);
+  } else if (!c.init_from.empty()) {
+    agent::warm_start(examples::source_model(c.init_from), runner.model());
+    std::cout << "initialised from " << c.init_from
+              << ": the policy starts as its source's, the new pathways' inputs at zero weight\n";
+  }
   std::signal(SIGINT, on_sigint);
   const bool tty = isatty(STDOUT_FILENO);
   std::ofstream csv(dir + "/log.csv", resume ? std::ios::app : std::ios::trunc);
@@ -131,9 +138,10 @@ int train_and_evaluate(const examples::RunConfig& c, const train::Settings& s, b
   std::cout << "run directory: " << dir << "\n  config.cfg      resolved configuration\n"
             << "  log.csv         one row per iteration\n  curves/*.png    learning curves\n"
             << "  checkpoint/     resume with: train --run-dir " << dir << " --resume\n"
-            << (c.terrain == "flat"
-                    ? "  eval_flat.md    the flat-ground evaluation\n"
-                    : "  eval_easy.md    the Easy-tier evaluation (.csv and _episodes.csv beside it)\n");
+            << (!evaluate              ? ""
+                : c.terrain == "flat" ? "  eval_flat.md    the flat-ground evaluation\n"
+                                      : "  eval_easy.md    the Easy-tier evaluation (.csv and "
+                                        "_episodes.csv beside it)\n");
   if (smoke) std::filesystem::remove_all(dir);
   return 0;
 }
@@ -154,7 +162,8 @@ int run(int argc, char** argv) {
                                     {"--seed", "seed"},
                                     {"--run-dir", "train.run_dir"},
                                     {"--time-budget", "train.time_budget_s"},
-                                    {"--backend", "backend"}},
+                                    {"--backend", "backend"},
+                                    {"--init-from", "init_from"}},
                                    switches, {"--resume", "--no-eval", "--smoke"}, usage);
   if (!go) return 0;
   const bool smoke = examples::has(switches, "--smoke"),

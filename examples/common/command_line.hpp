@@ -111,7 +111,9 @@ inline std::filesystem::path pretrained_root() {
 }
 
 /// The run directory of the shipped policy `name`; an unknown name lists the shipped ones.
-inline std::string pretrained_dir(const std::string& name) {
+/// `option` is what the user typed it after (--init-from takes a run directory too).
+inline std::string pretrained_dir(const std::string& name,
+                                  const std::string& option = "--pretrained") {
   namespace fs = std::filesystem;
   const fs::path dir = pretrained_root() / name;
   if (!name.empty() && name.find('/') == std::string::npos && fs::exists(dir / "config.cfg"))
@@ -120,8 +122,9 @@ inline std::string pretrained_dir(const std::string& name) {
   if (fs::is_directory(pretrained_root()))
     for (const auto& d : fs::directory_iterator(pretrained_root()))
       if (fs::exists(d.path() / "config.cfg")) names += " " + d.path().filename().string();
-  WMLOCO_REQUIRE(false, "--pretrained ", name,
-                 ": not a shipped policy; shipped:", names.empty() ? " (none)" : names);
+  WMLOCO_REQUIRE(false, option, " ", name, ": not a shipped policy",
+                 option == "--pretrained" ? "" : " nor a run directory",
+                 "; shipped:", names.empty() ? " (none)" : names);
   return {};
 }
 

@@ -31,6 +31,8 @@ struct RunConfig {
   std::string motion =
       "";                ///< a wmloco-motion v1 CSV for the AMP prior; empty: the procedural walk
   int sim_threads = 0;  ///< 0: the same as env.threads
+  /// a trained run (directory or shipped policy's name) a new run starts from; empty: fresh
+  std::string init_from;
 };
 
 /// The defaults: the paper's settings scaled to a 2-core CPU (documented in README.md).
@@ -54,6 +56,9 @@ inline train::Settings make_settings(RunConfig& c) {
              "the simulator (mujoco: in programs built with MuJoCo)");
   s.add("model", c.model, "the G1 12-DoF MJCF file");
   s.add("motion", c.motion, "AMP motion clip (wmloco-motion v1 CSV); empty: procedural walk");
+  s.add("init_from", c.init_from,
+        "start a new run from a trained one's weights (agent::warm_start): a run directory or a "
+        "shipped policy's name; empty: fresh weights");
   auto& e = c.env;
   s.add("env.num_envs", e.num_envs, "N parallel envs");
   s.add("env.threads", e.threads, "worker threads (sensors, rewards, physics)");
@@ -224,6 +229,24 @@ inline agent::Model<float> run_model(const RunConfig& c, const env::ObservationS
     agent::load_checkpoint(checkpoint, model, trainer);
   }
   return model;
+}
+
+/// The trained model a new run starts from (`RunConfig::init_from`): a run directory or a
+/// shipped policy's name, built with that run's own configuration and the input sizes of its
+/// own env (made once, with one env, for its observation spec).
+inline agent::Model<float> source_model(const std::string& dir_or_name) {
+  const std::string dir =
+      std::filesystem::is_directory(dir_or_name) ? dir_or_name
+                                                 : pretrained_dir(dir_or_name, "--init-from");
+  auto c = default_config();
+  auto s = make_settings(c);
+  s.load_file(dir + "/config.cfg");
+  resolve_terrain(c);
+  env::Config e = c.env;
+  e.num_envs = 1;
+  e.threads = 1;
+  const Rig<sim::ReferenceSim> rig(c, e);
+  return run_model(c, rig.task.spec(), dir + "/checkpoint");
 }
 
 /// Saves a freshly initialised model of `c` as `checkpoint`: --smoke runs go through the

@@ -634,3 +634,93 @@ TEST_CASE("rollout_kl: zero for the policy that collected, the update's drift af
                                              std)).epsilon(1e-6));
   }
 }
+
+// ---- warm start ---------------------------------------------------------------------------------
+
+namespace {
+
+// the blind baseline with arbitrary weights and normaliser statistics: nothing at its initial value
+agent::Model<float> blind_source(core::Rng& rng) {
+  auto c = tiny(agent::Method::ppo);
+  c.inputs.depth.height = c.inputs.depth.width = 0;
+  auto m = agent::make_model<float>(c);
+  rng.fill_normal(m.arena.values(), 0.3f);
+  rng.fill_normal(m.proprio_normalizer.mean);
+  rng.fill_uniform(m.proprio_normalizer.var, 0.5f, 2.0f);
+  m.proprio_normalizer.count = 100;
+  return m;
+}
+
+// the deterministic mean and the value of one policy step on fresh memory
+std::pair<MatX<float>, MatX<float>> act_once(const agent::Model<float>& m, const FakeObs& o) {
+  const Index n = o.proprio.cols();
+  auto s = agent::make_actor_state(m, n);
+  auto ws = agent::make_act_workspace(m, n);
+  MatX<float> mean(m.cfg.inputs.action, n), value(1, n), noise;
+  agent::policy_step(m, s, o.view(), noise, true, mean, value, ws);
+  return {mean, value};
+}
+
+}  // namespace
+
+TEST_CASE("warm start: the new model acts as its source, whatever the camera shows",
+          "[agent][warm_start]") {
+  core::Rng rng(71);
+  const auto source = blind_source(rng);
+  for (const auto method : {agent::Method::ppo, agent::Method::wmloco}) {
+    CAPTURE(agent::name_of(method));
+    auto target = agent::make_model<float>(tiny(method));  // 2 experts: the gate is joined too
+    agent::warm_start(source, target);
+    CHECK(target.proprio_normalizer.mean == source.proprio_normalizer.mean);
+    CHECK(target.proprio_normalizer.count == source.proprio_normalizer.count);
+    FakeObs o(target.cfg, 5, rng);
+    const auto [want_mean, want_value] = act_once(source, o);
+    REQUIRE(want_mean.cwiseAbs().maxCoeff() > 0.05f);  // a policy that does something
+    for (int image = 0; image < 2; ++image) {
+      rng.fill_uniform(o.depth, 0.0f, 1.0f);
+      const auto [mean, value] = act_once(target, o);
+      CHECK((mean - want_mean).cwiseAbs().maxCoeff() < 1e-5f);
+      CHECK((value - want_value).cwiseAbs().maxCoeff() < 1e-5f);
+    }
+    // the new pathway is alive (fresh weights), only its way into the heads starts closed
+    const auto w = target.arena.value(target.arena.find("actor.expert0.l0.w"));
+    const Index pe = target.cfg.proprio_features() + target.cfg.inputs.command;
+    const Index extra = target.cfg.policy_input() - pe;
+    CHECK(w.middleCols(pe, extra).isZero());
+    CHECK_FALSE(w.leftCols(pe).isZero());
+    CHECK_FALSE(target.arena.value(target.arena.find("depth_encoder.conv0.w")).isZero());
+  }
+}
+
+TEST_CASE("warm start refuses what cannot be joined, naming it, and changes nothing",
+          "[agent][warm_start][errors]") {
+  core::Rng rng(72);
+  const auto source = blind_source(rng);
+  auto refused = [&](agent::Config target_cfg, const std::string& says) {
+    auto target = agent::make_model<float>(target_cfg);
+    const VecX<float> before = target.arena.values();
+    CHECK_THROWS_WITH(agent::warm_start(source, target), Catch::Contains(says));
+    CHECK(target.arena.values() == before);
+  };
+  auto wider = tiny(agent::Method::wmloco);
+  wider.actor.expert_hidden = {17};
+  refused(wider, "'actor.expert0.l0.w' has 16 outputs in the source, 17 in the new model");
+  auto fewer = tiny(agent::Method::wmloco);
+  fewer.actor.experts = 1;
+  refused(fewer, "'actor.gate.w' has no counterpart in the new model");
+  auto more = tiny(agent::Method::wmloco);
+  more.critic.experts = 3;
+  refused(more, "'critic.gate.w' has 2 outputs in the source, 3 in the new model");
+  auto longer = tiny(agent::Method::ppo);
+  longer.inputs.proprio = 9;
+  refused(longer, "the proprio history has 8 entries in the source, 9");
+  auto no_privileged = tiny(agent::Method::ppo);
+  no_privileged.inputs.privileged = 0;
+  refused(no_privileged, "input block 'privileged' (2 inputs of 'critic.");
+  // a source that sees depth cannot start a blind model
+  auto seeing = agent::make_model<float>(tiny(agent::Method::ppo));
+  auto blind_cfg = tiny(agent::Method::ppo);
+  blind_cfg.inputs.depth.height = blind_cfg.inputs.depth.width = 0;
+  auto blind = agent::make_model<float>(blind_cfg);
+  CHECK_THROWS_WITH(agent::warm_start(seeing, blind), Catch::Contains("depth_encoder"));
+}
