@@ -235,6 +235,18 @@ TEST_CASE("non-finite inputs stop with a diagnosis", "[agent][errors]") {
   std::vector<std::uint8_t> none(static_cast<std::size_t>(n), 0);
   CHECK_THROWS_WITH(agent::record(m, tr, r, 0, o.frame, o.amp, reward, none, none),
                     Catch::Contains("non-finite reward at rollout step 0"));
+  // a gradient that overflowed is named, whatever clipping did to the others
+  for (const float poison : {std::numeric_limits<float>::infinity(),
+                             std::numeric_limits<float>::quiet_NaN()}) {
+    m.arena.zero_grad();
+    m.arena.grad(m.arena.find("critic.expert1.l0.b"))(3, 0) = poison;
+    const float norm = nn::clip_grad_norm(m.arena, 1.0f);
+    CHECK_THROWS_WITH(agent::detail::require_finite_gradients(m.arena, norm, 7, 2, 1),
+                      Catch::Contains("non-finite gradient of 'critic.expert1.l0.b' at iteration "
+                                      "7, epoch 2, minibatch 1"));
+  }
+  m.arena.zero_grad();
+  CHECK_NOTHROW(agent::detail::require_finite_gradients(m.arena, 0.0, 7, 2, 1));
   auto bad = tiny(agent::Method::wmloco);
   bad.world_model.interval = 5;
   CHECK_THROWS_WITH(agent::make_model<float>(bad), Catch::Contains("rssm.interval"));

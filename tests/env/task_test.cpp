@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -294,6 +295,76 @@ TEST_CASE("terminations: the sim's blow-up flag ends the episode", "[env]") {
   CHECK(info.reason[0] == env::Termination::blow_up);
   CHECK(info.terminated[0] == 1);
   CHECK(info.reason[1] == env::Termination::none);
+}
+
+namespace {
+
+// the reference sim whose torque read-back of env 1 can be replaced: by 1e200 (finite, but its
+// square overflows in the torque penalty) or by NaN (a broken read-back)
+struct TamperedSim : sim::ReferenceSim {
+  using sim::ReferenceSim::ReferenceSim;
+  double env1_torque = 0;
+  bool tamper = false;
+  MatX<double> torque;
+  const MatX<double>& joint_torque() const {
+    auto& t = const_cast<MatX<double>&>(torque);
+    t = sim::ReferenceSim::joint_torque();
+    if (tamper) t(0, 1) = env1_torque;
+    return t;
+  }
+};
+static_assert(env::RobotSim<TamperedSim>);
+
+struct TamperedRig {
+  TamperedSim sim;
+  env::LocomotionTask<TamperedSim, double> task;
+  env::Observations<double> obs;
+  env::StepInfo<double> info;
+  explicit TamperedRig(const env::Config& c)
+      : sim(g1(), sim::ReferenceSimConfig{c.num_envs, 4, 1}), task(c, sim) {
+    task.reset_all(obs);
+  }
+  void step() { task.step(MatX<double>::Zero(12, task.num_envs()), obs, info); }
+};
+
+}  // namespace
+
+TEST_CASE("numerical faults: a non-finite reward term ends its env, the others are untouched",
+          "[env][faults]") {
+  env::Config c = small_config(3);
+  c.randomization.push = false;
+  TamperedRig clean(c), poisoned(c);
+  for (int k = 0; k < 3; ++k) {
+    clean.step();
+    poisoned.step();
+  }
+  poisoned.sim.tamper = true;
+  poisoned.sim.env1_torque = 1e200;
+  clean.step();
+  poisoned.step();
+  CHECK(poisoned.info.reason[1] == env::Termination::blow_up);
+  CHECK(poisoned.info.terminated[1] == 1);
+  CHECK(std::isfinite(poisoned.info.reward(1)));
+  CHECK(poisoned.task.episode_steps(1) == 0);  // reset inside the step
+  for (const Index e : {Index(0), Index(2)}) {
+    CHECK(poisoned.info.reason[std::size_t(e)] == clean.info.reason[std::size_t(e)]);
+    CHECK(poisoned.info.reward(e) == clean.info.reward(e));  // bit for bit
+    CHECK(poisoned.obs.proprio.col(e) == clean.obs.proprio.col(e));
+  }
+}
+
+TEST_CASE("numerical faults: a non-finite action or read-back stops the step, saying where",
+          "[env][faults]") {
+  env::Config c = small_config(2);
+  TamperedRig r(c);
+  MatX<double> a = MatX<double>::Zero(12, 2);
+  a(3, 1) = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_WITH(r.task.step(a, r.obs, r.info),
+                    Catch::Contains("the action of env 1 for joint 3 (") &&
+                        Catch::Contains("not finite"));
+  r.sim.tamper = true;
+  r.sim.env1_torque = std::numeric_limits<double>::infinity();
+  CHECK_THROWS_WITH(r.step(), Catch::Contains("read-back joint_torque of env 1 is not finite"));
 }
 
 TEST_CASE("curriculum: up on good scores, down on poor ones", "[env]") {

@@ -201,6 +201,40 @@ TEST_CASE("the non-finite guard names the term and the env", "[rewards][manager]
   CHECK_NOTHROW(off.compute(in, total));
 }
 
+TEST_CASE("quarantine: a non-finite value counts as 0 for its env, the others are untouched",
+          "[rewards][manager]") {
+  const Index n = 3;
+  const auto clean = busy_inputs(n);
+  RewardManager<double> reference({}, stairs_schedule(), n);
+  RowVecX<double> want(n);
+  reference.compute(clean, want);
+  auto in = clean;
+  in.joint_torque(4, 1) = std::numeric_limits<double>::quiet_NaN();
+  RewardManager<double> m({.quarantine = true}, stairs_schedule(), n);
+  RowVecX<double> total(n);
+  m.compute(in, total);
+  // every term that reads the torque is quarantined for env 1, and only there
+  REQUIRE_FALSE(m.faults().empty());
+  bool torque_term = false;
+  for (const auto& f : m.faults()) {
+    CHECK(f.env == 1);
+    CHECK(std::isnan(f.value));
+    CHECK(m.values()(m.row_of(f.term), 1) == 0);
+    torque_term |= f.term == "joint_torque_l2";
+  }
+  CHECK(torque_term);
+  CHECK(total[0] == want[0]);  // bit for bit
+  CHECK(total[2] == want[2]);
+  // env 1's total is the sum of what is left
+  double left = 0;
+  for (std::size_t i = 0; i < m.weights().size(); ++i)
+    left += m.weights()[i] * m.values()(Index(i), 1) * in.dt;
+  CHECK(total[1] == Approx(left).epsilon(1e-12));
+  CHECK(m.episode_sums().allFinite());
+  m.compute(clean, total);  // faults are per step
+  CHECK(m.faults().empty());
+}
+
 TEST_CASE("the manager validates its schedule and inputs", "[rewards][manager]") {
   Schedule s{"mine", {{"alive", 1.0}, {"walk_fast", 2.0}}};
   CHECK_THROWS_WITH((RewardManager<double>({}, s, 2)), Catch::Contains("valid terms"));

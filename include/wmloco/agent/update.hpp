@@ -312,6 +312,20 @@ inline void require_finite(double v, const char* term, std::int64_t iteration, I
                  ": the update was stopped before touching the weights");
 }
 
+/// After `clip_grad_norm` returned `norm`: a non-finite norm stops the update, naming the first
+/// tensor whose gradient is not finite (clipping by an infinite norm leaves only those non-zero).
+template <Scalar S>
+void require_finite_gradients(const nn::ParamArena<S>& arena, double norm,
+                              std::int64_t iteration, Index epoch, Index minibatch) {
+  if (std::isfinite(norm)) return;
+  for (std::size_t i = 0; i < arena.entries().size(); ++i)
+    WMLOCO_REQUIRE(arena.grad(arena.param(static_cast<Index>(i))).allFinite(),
+                   "non-finite gradient of '", arena.entries()[i].name, "' at iteration ",
+                   iteration, ", epoch ", epoch, ", minibatch ", minibatch,
+                   ": the update was stopped before its Adam step");
+  require_finite(norm, "gradient norm", iteration, epoch, minibatch);
+}
+
 }  // namespace detail
 
 /// The joint update over a collected rollout (returns already computed).
@@ -375,7 +389,7 @@ UpdateStats update(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, const amp::Motion
       m.arena.zero_grad();
       t.backward(total);
       const double norm = nn::clip_grad_norm(m.arena, static_cast<S>(c.ppo.max_grad_norm));
-      detail::require_finite(norm, "gradient norm", it, epoch, Index(k));
+      detail::require_finite_gradients(m.arena, norm, it, epoch, Index(k));
       nn::adam_step(tr.adam, tr.adam_state, m.arena);
       s.surrogate += t.scalar(terms.surrogate);
       s.value += t.scalar(terms.value);

@@ -214,10 +214,11 @@ class LocomotionTask {
   void step(const MatX<S>& actions, Observations<S>& obs, StepInfo<S>& info) {
     WMLOCO_REQUIRE(actions.rows() == j_ && actions.cols() == n_, "LocomotionTask::step: actions "
                    "must be ", j_, " x ", n_, ", got ", actions.rows(), " x ", actions.cols());
-    WMLOCO_REQUIRE(actions.allFinite(), "LocomotionTask::step: non-finite action");
+    if (!actions.allFinite()) require_finite_actions(actions);
     prepare(info);
     auto t0 = now();
     apply_actions(actions);
+    require_finite_readbacks();
     t0 = lap(t0, stats_.physics);
     pool_->parallel_for(n_, [&](Index b, Index e, int thread) {
       sense(b, e, thread);
@@ -233,6 +234,35 @@ class LocomotionTask {
   }
 
  private:
+  // a non-finite action comes from the policy (its weights or inputs are poisoned): stop, saying
+  // where, before it reaches the simulator
+  void require_finite_actions(const MatX<S>& actions) const {
+    for (Index e = 0; e < n_; ++e)
+      for (Index j = 0; j < j_; ++j)
+        WMLOCO_REQUIRE(std::isfinite(actions(j, e)), "LocomotionTask::step: the action of env ",
+                       e, " for joint ", j, " (", sim_.joint_names()[std::size_t(j)], ") is ",
+                       actions(j, e), ": the policy's output is not finite");
+  }
+
+  // a RobotSim flags a blown-up env and keeps its last good read-back (env::RobotSim): a
+  // non-finite read-back would poison the sensors, rewards and observations of its env
+  void require_finite_readbacks() const {
+    const std::pair<const char*, ConstMatRef<double>> fields[] = {
+        {"base_position", sim_.base_position()},   {"base_orientation", sim_.base_orientation()},
+        {"base_lin_vel_base", sim_.base_lin_vel_base()},
+        {"base_ang_vel_base", sim_.base_ang_vel_base()},
+        {"joint_pos", sim_.joint_pos()},           {"joint_vel", sim_.joint_vel()},
+        {"joint_torque", sim_.joint_torque()},     {"body_positions", sim_.body_positions()},
+        {"contact_forces", sim_.contact_forces()}};
+    for (const auto& [name, m] : fields) {
+      if (m.allFinite()) continue;
+      for (Index e = 0; e < m.cols(); ++e)
+        WMLOCO_REQUIRE(m.col(e).allFinite(), "LocomotionTask::step: the simulator's read-back ",
+                       name, " of env ", e, " is not finite; a RobotSim flags a blown-up env "
+                       "(blown_up()) and keeps its last good read-back");
+    }
+  }
+
   using Clock = std::chrono::steady_clock;
 
   Config cfg_;
@@ -388,6 +418,7 @@ class LocomotionTask {
     for (const auto& line : cfg_.reward_overrides) rewards::apply_override(schedule, line);
     rewards::ManagerConfig mc;
     mc.only_positive = cfg_.only_positive_rewards;
+    mc.quarantine = true;  // a non-finite term ends its env as a blow-up (compute_rewards)
     manager_.emplace_back(mc, schedule, n_);
     for (const auto name : manager_[0].names()) term_names_.emplace_back(name);
   }
@@ -672,6 +703,13 @@ class LocomotionTask {
     in_.action = action_;
     in_.prev_action = prev_action_;
     manager_[0].compute(in_, reward_);
+    // a poisoned env is reset, never the run: its bad term counted 0, its episode ends here
+    for (const auto& f : manager_[0].faults()) {
+      std::cerr << "wmloco: env " << f.env << ", step " << steps_[static_cast<std::size_t>(f.env)]
+                << " of its episode: reward term '" << f.term << "' is " << f.value
+                << "; counted as 0, the env ends as blow_up and is reset\n";
+      reason_[static_cast<std::size_t>(f.env)] = Termination::blow_up;
+    }
     info.reward = reward_.template cast<S>();
   }
 

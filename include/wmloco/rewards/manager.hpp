@@ -29,10 +29,22 @@ struct ManagerConfig {
   /// Scan every term's output for NaN / ±Inf and throw `wmloco::Error` naming the term and the
   /// env (one pass over a [1 × N] row per term).
   bool check_finite = true;
+  /// With check_finite: instead of throwing, a non-finite value counts as 0 and is listed in
+  /// `faults()`, so the caller can end that env (the task resets it as a blow-up) while the
+  /// other envs' rewards stay exactly what they would have been.
+  bool quarantine = false;
   /// Clip each step's total at zero before the termination term is added (legged_gym
   /// `only_positive_rewards`): early in training, when penalties outweigh the positive terms,
   /// an early fall would otherwise pay better than surviving. Off by default (the paper's).
   bool only_positive = false;
+};
+
+/// A term value that was not finite, quarantined (`ManagerConfig::quarantine`).
+template <Scalar S>
+struct RewardFault {
+  Index env = 0;
+  std::string_view term;
+  S value{};
 };
 
 /// Evaluates the present terms of a schedule and sums them: for env j,
@@ -83,8 +95,10 @@ class RewardManager {
   /// \param[in]  in    step inputs for N envs
   /// \param[out] total [1 × N] Σ_i w_i·r_i (·Δt when scale_by_dt)
   /// \throws wmloco::Error naming the term and env when check_finite and a value is not finite
+  /// (unless quarantined: then see `faults()`)
   void compute(const StepInputs<S>& in, Eigen::Ref<RowVecX<S>> total) {
     require_inputs(in);
+    faults_.clear();
     WMLOCO_REQUIRE(num_envs(in) == envs_, "reward inputs: expected ", envs_, " envs, got ",
                    num_envs(in));
     // terms with inputs of their own validate them, when present
@@ -152,6 +166,8 @@ class RewardManager {
   }
   /// [T × N] each present term's raw value r_i of the last step.
   const RowMatrix& values() const { return values_; }
+  /// The quarantined values of the last `compute` (empty without faults).
+  const std::vector<RewardFault<S>>& faults() const { return faults_; }
   /// [T × N] Σ over the episode of w_i·r_i (·Δt): what the task logs per term at episode end.
   /// Formed from the raw sums on demand (weights are constant), so it allocates: call it for
   /// logging, not every step.
@@ -198,11 +214,15 @@ class RewardManager {
     term.evaluate(in, row);
     // the guard runs first, so a throw leaves the total and the sums of earlier terms only;
     // one vectorised pass, the env is looked up only on failure
-    const S* v = row.data();
+    S* v = row.data();
     if (cfg_.check_finite && !row.allFinite()) {
-      for (Index j = 0; j < envs_; ++j)
-        WMLOCO_REQUIRE(std::isfinite(v[j]), "reward term '", term.name, "' is not finite (",
-                       v[j], ") for env ", j);
+      for (Index j = 0; j < envs_; ++j) {
+        if (std::isfinite(v[j])) continue;
+        WMLOCO_REQUIRE(cfg_.quarantine, "reward term '", term.name, "' is not finite (", v[j],
+                       ") for env ", j);
+        faults_.push_back({j, term.name, v[j]});
+        v[j] = S(0);
+      }
     }
     // the total and the episode sums in one pass
     const S w = weights_[static_cast<std::size_t>(slot)] * scale;
@@ -222,6 +242,7 @@ class RewardManager {
   std::vector<S> weights_;
   RowMatrix values_;
   RowMatrix raw_episode_sums_;
+  std::vector<RewardFault<S>> faults_;
 };
 
 }  // namespace wmloco::rewards
