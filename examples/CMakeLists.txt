@@ -44,4 +44,26 @@ if(BUILD_TESTING AND WMLOCO_BUILD_TESTS)
   set_tests_properties(example.evaluate.pretrained_unknown_lists_shipped PROPERTIES
     LABELS "example" PASS_REGULAR_EXPRESSION "not a shipped policy; shipped:[^\n]* g1_flat_ppo")
 endif()
+# example.export_onnx.parity_<name>: `export_onnx ARGN`, then tools/onnx_check.py on its model
+# (onnx's checker, then a numpy replay of the 100 recorded control steps, none of our C++);
+# skipped (77) where /usr/bin/python3 or its onnx module is missing
+function(wmloco_add_onnx_parity name)
+  if(BUILD_TESTING AND WMLOCO_BUILD_TESTS)
+    list(JOIN ARGN " " args)
+    add_test(NAME example.export_onnx.parity_${name}
+             COMMAND sh -c "test -x /usr/bin/python3 || exit 77; \"$<TARGET_FILE:export_onnx>\" \
+${args} --out parity_${name}.onnx && \
+/usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/onnx_check.py parity_${name}.onnx"
+             WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+    set_tests_properties(example.export_onnx.parity_${name} PROPERTIES LABELS "example"
+      SKIP_RETURN_CODE 77)
+  endif()
+endfunction()
+# fresh small networks of both methods, 4 experts so that the gate is in the graph
+set(onnx_small --set actor.experts=4 --set actor.expert_hidden=32
+    --set agent.proprio_encoder_hidden=32 --set agent.proprio_embed=32)
+wmloco_add_onnx_parity(ppo --set method=ppo ${onnx_small})
+wmloco_add_onnx_parity(wmloco --set method=wmloco ${onnx_small} --set rssm.deter=32
+                       --set rssm.hidden=32 --set rssm.stoch=16 --set rssm.decoder_hidden=32)
+wmloco_add_onnx_parity(pretrained --pretrained g1_flat_ppo)
 include(${CMAKE_CURRENT_SOURCE_DIR}/mujoco.cmake)

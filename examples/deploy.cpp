@@ -63,16 +63,8 @@ int run(int argc, char** argv) {
   if (smoke) steps = 50;
   WMLOCO_REQUIRE(steps >= 1, "deploy.steps must be >= 1, got ", steps);
 
-  // one robot, one thread for everything: the robot's computer runs the loop alone
   Eigen::setNbThreads(1);
-  env::Config e = c.terrain == "flat"
-                      ? env::flat_evaluation_config(c.env, c.env.seed)
-                      : env::evaluation_config(terrain::Tier::easy, terrain::TerrainClass::stairs,
-                                               c.env, c.env.seed);
-  e.num_envs = 1;
-  e.threads = 1;
-  c.sim_threads = 1;
-  examples::ReferenceRig rig(c, e);
+  examples::ReferenceRig rig(c, examples::deployment_config(c));
   auto& task = rig.task;
 
   // the model: the run's architecture, its checkpoint's weights (or fresh ones)

@@ -235,6 +235,20 @@ inline void save_fresh_checkpoint(const RunConfig& c, const env::ObservationSpec
   agent::save_checkpoint(checkpoint, model, trainer);
 }
 
+/// One robot as deployment runs it, one thread for everything (the robot's computer runs the loop
+/// alone): the flat protocol's env for a flat-ground policy, else an Easy stairs tile of the
+/// evaluation configuration.
+inline env::Config deployment_config(RunConfig& c) {
+  env::Config e = c.terrain == "flat"
+                      ? env::flat_evaluation_config(c.env, c.env.seed)
+                      : env::evaluation_config(terrain::Tier::easy, terrain::TerrainClass::stairs,
+                                               c.env, c.env.seed);
+  e.num_envs = 1;
+  e.threads = 1;
+  c.sim_threads = 1;
+  return e;
+}
+
 /// The flat protocol (`env::flat_evaluation_config`, `eval::flat_protocol`) for `model` on the
 /// simulator `Sim`, with `envs` parallel envs.
 template <class Sim>

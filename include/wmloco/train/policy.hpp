@@ -31,6 +31,8 @@ class AgentPolicy {
   }
   /// Forgets the listed envs' memory (their episodes restarted).
   void reset(const std::vector<Index>& envs) { agent::reset(model_, state_, envs); }
+  /// The recurrent state after the latest `act` (h, z, the previous action).
+  const agent::ActorState<S>& state() const { return state_; }
 
  private:
   const agent::Model<S>& model_;
