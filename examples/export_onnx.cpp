@@ -181,8 +181,8 @@ class Exporter {
     // alone. A clip (or no encoder) needs x̂ itself.
     const bool fold = c.normalize_proprio && c.has_proprio_encoder() && norm.clip == 0;
     if (c.normalize_proprio) {
-      p = g_.node("Sub", {p, vector("proprio_normalizer.mean", norm.mean)});
-      if (!fold) p = g_.node("Div", {p, vector("proprio_normalizer.std", s)});
+      p = g_.node("Sub", {p, vector_constant("proprio_normalizer.mean", norm.mean)});
+      if (!fold) p = g_.node("Div", {p, vector_constant("proprio_normalizer.std", s)});
       if (norm.clip > 0) p = g_.node("Clip", {p, scalar(-norm.clip), scalar(norm.clip)});
     }
     const auto e_p = c.has_proprio_encoder() ? mlp(m_.proprio_encoder, p, fold ? &s : nullptr) : p;
@@ -227,7 +227,7 @@ class Exporter {
   std::string weight(const nn::Param& p, const Dims& dims) {
     return g_.constant(name(p), dims, values(p));
   }
-  std::string vector(const std::string& name, const VecX<float>& v) {
+  std::string vector_constant(const std::string& name, const VecX<float>& v) {
     return g_.constant(name, {v.size()}, std::vector<float>(v.data(), v.data() + v.size()));
   }
 
@@ -389,8 +389,10 @@ int run(int argc, char** argv) {
       export_model(model, metadata(model.cfg, e, rig.task.spec(), rig.sim.joint_names()));
   core::write_file_atomic(out, bytes);
   record(out + ".steps.bin", rig, model, steps);
-  std::printf("wrote %s (%zu bytes) and %s.steps.bin (%ld control steps)\n", out.c_str(),
-              bytes.size(), out.c_str(), steps);
+  std::printf(
+      "wrote %s (%zu bytes) and %s.steps.bin (%ld control steps); parity: /usr/bin/python3 "
+      "%s/tools/onnx_check.py %s\n",
+      out.c_str(), bytes.size(), out.c_str(), steps, WMLOCO_SOURCE_DIR, out.c_str());
   return 0;
 }
 
