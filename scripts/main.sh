@@ -7,7 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DWMLOCO_BUILD_TESTS=OFF
-cmake --build build -j "$(nproc)" --target train evaluate rollout_view
+cmake --build build -j "$(scripts/jobs.sh)" --target train evaluate rollout_view
 run_dir=runs/main
 if [[ -d "$run_dir" ]]; then
   run_dir="runs/main-$(date +%Y%m%d-%H%M%S)"

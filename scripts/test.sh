@@ -4,7 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh --tests
-jobs=$(nproc)
+jobs=$(scripts/jobs.sh)  # compile jobs capped by memory; the tests run on every core
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DWMLOCO_BUILD_TESTS=ON
 cmake --build build -j "$jobs"
-ctest --test-dir build --output-on-failure -j "$jobs"
+ctest --test-dir build --output-on-failure -j "$(nproc)"
