@@ -30,6 +30,12 @@ target_include_directories(wmloco INTERFACE
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(wmloco INTERFACE cxx_std_20)
 target_link_libraries(wmloco INTERFACE Eigen3::Eigen fcl ccd Threads::Threads)
+# where core::data_file finds models/ (the G1, the Gymnasium tasks, the shipped policies): this
+# source tree, or the installed share/wmloco, relative to the prefix so that it can be moved
+set(WMLOCO_DATA_DESTINATION ${CMAKE_INSTALL_DATADIR}/wmloco)
+target_compile_definitions(wmloco INTERFACE
+  $<BUILD_INTERFACE:WMLOCO_DATA_DIR="${PROJECT_SOURCE_DIR}">
+  $<INSTALL_INTERFACE:WMLOCO_DATA_DIR="$<INSTALL_PREFIX>/${WMLOCO_DATA_DESTINATION}">)
 
 # the flags of our own targets (tests, examples, benchmarks); never exported
 add_library(wmloco_dev INTERFACE)
@@ -95,3 +101,7 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/wmlocoConfigVersion.cmake
 install(FILES ${PROJECT_BINARY_DIR}/wmlocoConfig.cmake ${PROJECT_BINARY_DIR}/wmlocoConfigVersion.cmake
   DESTINATION ${WMLOCO_CMAKE_DIR})
 install(FILES LICENSE README.md DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/wmloco)
+# the data the headers load, each folder with its licence; the shipped policies are ours (LICENSE)
+install(DIRECTORY models/unitree_g1 models/gymnasium models/pretrained
+  DESTINATION ${WMLOCO_DATA_DESTINATION}/models)
+install(FILES LICENSE DESTINATION ${WMLOCO_DATA_DESTINATION}/models/pretrained)

@@ -64,8 +64,6 @@ struct Driver {
 
 int main() {
   sim::G1Config gc;
-  const std::string here = __FILE__;  // compiled by absolute path
-  gc.mjcf_path = here.substr(0, here.rfind("benchmarks/env/")) + "models/unitree_g1/g1_12dof.xml";
   gc.body_collisions = true;
   const sim::G1 g1 = sim::load_g1(gc);
   for (const Index n : {Index(64), Index(512)}) {

@@ -15,6 +15,7 @@
 
 #include <unistd.h>
 
+#include <wmloco/core/file.hpp>
 #include <wmloco/sim/g1.hpp>
 #include <wmloco/sim/pd.hpp>
 #include <wmloco/sim/reference_sim.hpp>
@@ -31,12 +32,7 @@ using sim::Vec3d;
 
 namespace {
 
-// the repository root from this file's path (CMake compiles it by absolute path)
-std::string repo_root() {
-  const std::string here = __FILE__;
-  return here.substr(0, here.rfind("benchmarks/sim/"));
-}
-const std::string model_dir = repo_root() + "models/unitree_g1/";
+const std::string g1_mjcf = core::data_file("models/unitree_g1/g1_12dof.xml");
 constexpr double gain_scale = 8;  // the standing gains of the tests: contacts stay put
 
 // flat: one ground box. stairs: the ground plus 32 steps (0.3 m treads, 0.1 m risers)
@@ -76,7 +72,7 @@ struct Ours {
   }
   static sim::G1 load() {
     sim::G1Config cfg;
-    cfg.mjcf_path = model_dir + "g1_12dof.xml";
+    cfg.mjcf_path = g1_mjcf;
     cfg.gain_scale = gain_scale;
     return sim::load_g1(cfg);
   }
@@ -95,7 +91,7 @@ struct Ours {
 // torque limits) under the implicit integrator: the counterpart of our implicit kd. With the
 // PD in ctrl and the Euler integrator, MuJoCo's explicit kd makes the robot fall at these gains.
 std::string patched_xml(bool stairs, const sim::G1& g) {
-  std::ifstream in(model_dir + "g1_12dof.xml");
+  std::ifstream in(g1_mjcf);
   std::stringstream text;
   text << in.rdbuf();
   std::string xml = text.str();

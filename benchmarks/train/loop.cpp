@@ -52,8 +52,6 @@ int main(int argc, char** argv) {
   if (sizes.empty()) sizes = {64, 256, 1024};
   Eigen::setNbThreads(1);  // GEMMs outside the agent on one thread, as in the train example
   sim::G1Config gc;
-  const std::string here = __FILE__;
-  gc.mjcf_path = here.substr(0, here.rfind("benchmarks/train/")) + "models/unitree_g1/g1_12dof.xml";
   gc.body_collisions = true;
   const sim::G1 g1 = sim::load_g1(gc);
   const auto run_dir = (std::filesystem::temp_directory_path() / "wmloco_bench_loop").string();

@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include <wmloco/core/file.hpp>
 #include <wmloco/train/settings.hpp>
 
 namespace wmloco::examples {
@@ -107,7 +108,7 @@ inline bool on_command_line(int argc, char** argv, const std::string& arg) {
 /// The policies shipped with the library: models/pretrained/<name>/, each a run directory
 /// (config.cfg, checkpoint/) with its evaluation tables and provenance in README.md.
 inline std::filesystem::path pretrained_root() {
-  return std::filesystem::path(WMLOCO_SOURCE_DIR) / "models" / "pretrained";
+  return core::data_file("models/pretrained");
 }
 
 /// The run directory of the shipped policy `name`; an unknown name lists the shipped ones.

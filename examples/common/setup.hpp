@@ -27,7 +27,7 @@ struct RunConfig {
   ::wmloco::train::Config train{};
   std::string terrain = "stairs";  ///< stairs | gap | stones | mixed | flat
   std::string backend = "reference";
-  std::string model = std::string(WMLOCO_SOURCE_DIR) + "/models/unitree_g1/g1_12dof.xml";
+  std::string model = "models/unitree_g1/g1_12dof.xml";  ///< found by core::data_file
   std::string motion =
       "";                ///< a wmloco-motion v1 CSV for the AMP prior; empty: the procedural walk
   int sim_threads = 0;  ///< 0: the same as env.threads
@@ -179,7 +179,7 @@ inline sim::ReferenceSim make_sim(std::type_identity<sim::ReferenceSim>, const R
 inline mujoco_example::MujocoSim make_sim(std::type_identity<mujoco_example::MujocoSim>,
                                           const RunConfig& c, const env::Config& e) {
   mujoco_example::MujocoSimConfig m;
-  m.mjcf_path = c.model;
+  m.mjcf_path = core::data_file(c.model);
   m.num_envs = e.num_envs;
   m.decimation = 4;
   m.threads = sim_threads(c, e);

@@ -52,18 +52,16 @@
 
 #include <wmloco/core/check.hpp>
 #include <wmloco/core/eigen.hpp>
+#include <wmloco/core/file.hpp>
 #include <wmloco/core/rng.hpp>
 
 #include "task.hpp"
 
 namespace wmloco::gym {
 
-/// The repository's Gymnasium MJCF folder, found from this header's path (as
-/// `mujoco_example::default_g1_path`).
-inline std::string default_model_dir() {
-  const std::string here = __FILE__;
-  return here.substr(0, here.rfind("examples/gym/")) + "models/gymnasium";
-}
+/// The library's Gymnasium MJCF folder (`core::data_file`: the source tree or the installed
+/// prefix).
+inline std::string default_model_dir() { return core::data_file("models/gymnasium"); }
 
 /// Which of the eight tasks (selects the observation, reward and termination rules).
 enum class MujocoKind {

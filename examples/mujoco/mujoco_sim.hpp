@@ -28,6 +28,7 @@
 
 #include <wmloco/core/check.hpp>
 #include <wmloco/core/eigen.hpp>
+#include <wmloco/core/file.hpp>
 #include <wmloco/core/geometry.hpp>
 #include <wmloco/core/thread_pool.hpp>
 #include <wmloco/env/concepts.hpp>
@@ -36,12 +37,8 @@
 
 namespace wmloco::mujoco_example {
 
-/// The repository's G1 MJCF, found from this header's path (examples, tests and benchmarks
-/// compile it by absolute path, with or without WMLOCO_SOURCE_DIR).
-inline std::string default_g1_path() {
-  const std::string here = __FILE__;
-  return here.substr(0, here.rfind("examples/mujoco/")) + "models/unitree_g1/g1_12dof.xml";
-}
+/// The library's G1 MJCF (`core::data_file`: the source tree or the installed prefix).
+inline std::string default_g1_path() { return core::data_file("models/unitree_g1/g1_12dof.xml"); }
 
 /// Robot and batch settings (G1 training defaults of unitree_rl_gym).
 struct MujocoSimConfig {

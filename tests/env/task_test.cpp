@@ -16,7 +16,6 @@ namespace {
 const sim::G1& g1() {
   static const sim::G1 g = [] {
     sim::G1Config c;
-    c.mjcf_path = std::string(WMLOCO_SOURCE_DIR) + "/models/unitree_g1/g1_12dof.xml";
     c.body_collisions = true;
     return sim::load_g1(c);
   }();

@@ -2,14 +2,13 @@
 // Shared test fixtures for the sim tests: the G1 model path and random configurations.
 #include <string>
 
+#include <wmloco/core/file.hpp>
 #include <wmloco/core/rng.hpp>
 #include <wmloco/sim/model.hpp>
 
 namespace wmloco::sim::test {
 
-inline std::string g1_path() {
-  return std::string(WMLOCO_SOURCE_DIR) + "/models/unitree_g1/g1_12dof.xml";
-}
+inline std::string g1_path() { return core::data_file("models/unitree_g1/g1_12dof.xml"); }
 
 /// A random configuration: base anywhere in a 1 m cube with a random orientation, hinges
 /// uniform within their limits (or ±π).

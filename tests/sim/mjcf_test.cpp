@@ -1,11 +1,12 @@
 #include <catch2/catch.hpp>
 
+#include <wmloco/core/file.hpp>
 #include <wmloco/sim/mjcf.hpp>
 
 using namespace wmloco;
 
 namespace {
-const std::string g1_path = std::string(WMLOCO_SOURCE_DIR) + "/models/unitree_g1/g1_12dof.xml";
+const std::string g1_path = core::data_file("models/unitree_g1/g1_12dof.xml");
 }
 
 TEST_CASE("the G1 12-DoF MJCF loads with the anchored mass, limits and foot spheres",

@@ -4,9 +4,11 @@
 /// half-written file under the real name, so the last good file survives a failed save.
 /// `replace_directory` does the same for a directory of files (a checkpoint), and keeps the
 /// directory it replaces as "<dir>.prev" until the next replacement is complete.
+/// `data_file` finds the library's data (models/...) from the source tree or an installed prefix.
 
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -26,6 +28,33 @@ inline std::string read_file(const std::string& path, std::string_view what = "f
   std::ifstream f(path, std::ios::binary);
   WMLOCO_REQUIRE(f.good(), "cannot open ", what, " '", path, "'");
   return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+}
+
+/// The file or directory of the library's data at `relative` (e.g.
+/// "models/unitree_g1/g1_12dof.xml"), looked up in order: 1. the working directory (as given);
+/// 2. the directory in the environment variable WMLOCO_DATA_DIR; 3. the directory compiled in as
+/// the macro WMLOCO_DATA_DIR (the `wmloco::wmloco` target sets it: the source tree, or an
+/// installed prefix's share/wmloco). An absolute path is returned as it is. Throws
+/// `wmloco::Error` listing every place it looked when none holds it.
+inline std::string data_file(const std::string& relative) {
+  namespace fs = std::filesystem;
+  if (fs::path(relative).is_absolute() || fs::exists(relative)) return relative;
+  std::string looked = " '" + (fs::current_path() / relative).string() + "'";
+  auto found_in = [&](const char* dir, const char* what) {
+    if (dir == nullptr || *dir == '\0') return false;
+    const fs::path candidate = fs::path(dir) / relative;
+    looked += ", '" + candidate.string() + "' (" + what + ")";
+    return fs::exists(candidate);
+  };
+  if (const char* env = std::getenv("WMLOCO_DATA_DIR"); found_in(env, "$WMLOCO_DATA_DIR"))
+    return (fs::path(env) / relative).string();
+#ifdef WMLOCO_DATA_DIR
+  if (found_in(WMLOCO_DATA_DIR, "compiled-in WMLOCO_DATA_DIR"))
+    return (fs::path(WMLOCO_DATA_DIR) / relative).string();
+#endif
+  WMLOCO_REQUIRE(false, "data file '", relative, "' not found; looked in", looked,
+                 " (set WMLOCO_DATA_DIR to the folder holding models/)");
+  return {};
 }
 
 /// Replaces `path` with `bytes` atomically (temp file, fsync, rename). On failure (e.g. a full

@@ -16,6 +16,7 @@
 #include <string>
 
 #include <wmloco/core/check.hpp>
+#include <wmloco/core/file.hpp>
 #include <wmloco/sim/dynamics.hpp>
 #include <wmloco/sim/mjcf.hpp>
 #include <wmloco/sim/model.hpp>
@@ -25,7 +26,9 @@ namespace wmloco::sim {
 /// How to build the G1. Gains and pose per joint in the order hip pitch, hip roll, hip yaw,
 /// knee, ankle pitch, ankle roll (the same for both legs).
 struct G1Config {
-  std::string mjcf_path = "models/unitree_g1/g1_12dof.xml";  ///< the MJCF file
+  /// the MJCF file; a relative path is found by `core::data_file` (working directory,
+  /// $WMLOCO_DATA_DIR, the source tree or installed prefix)
+  std::string mjcf_path = "models/unitree_g1/g1_12dof.xml";
   std::array<double, 6> kp{100, 100, 100, 150, 40, 40};      ///< [N·m/rad] (unitree_rl_gym)
   std::array<double, 6> kd{2, 2, 2, 4, 2, 2};                ///< [N·m·s/rad] (unitree_rl_gym)
   std::array<double, 6> default_pose{-0.1, 0, 0, 0.3, -0.2, 0};  ///< [rad] (unitree_rl_gym)
@@ -76,7 +79,7 @@ inline G1 load_g1(const G1Config& cfg = {}) {
   WMLOCO_REQUIRE(cfg.gain_scale > 0, "G1Config.gain_scale must be > 0, got ", cfg.gain_scale);
   WMLOCO_REQUIRE(cfg.dt > 0, "G1Config.dt must be > 0, got ", cfg.dt);
   G1 g;
-  g.model = load_mjcf(cfg.mjcf_path);
+  g.model = load_mjcf(core::data_file(cfg.mjcf_path));
   g.model.dt = cfg.dt;
   Model& m = g.model;
   WMLOCO_REQUIRE(m.actuators.size() == 12 && m.floating(), "load_g1: '", cfg.mjcf_path,
