@@ -1,11 +1,14 @@
 // Learning curves of several train runs on one chart per metric (the matched WM-LOCO / PPO
 // comparison): reads each run's log.csv and writes into --out
-//   <metric>.png  one line per run, over env steps (or iterations, or wall-clock minutes);
+//   <metric>.png  one line per run, over env steps (or iterations, or wall-clock minutes): its
+//                 --smooth K point moving average over the raw values; runs given the same
+//                 label (the seeds of one method) are one mean ± std band;
 //   summary.md    per run: iterations, env steps, wall time, first and last value of each metric.
 //
 // usage: compare_runs --runs DIR1,DIR2[,...] [--labels A,B,...] [--out DIR]
-//                     [--x env_steps|iteration|minutes] [--smoke]
-// --smoke writes two synthetic logs into a temporary directory and compares them.
+//                     [--x env_steps|iteration|minutes] [--smooth K] [--smoke]
+// --smoke writes three synthetic logs into a temporary directory and compares them: two seeds
+// of one method (a band) and one of another.
 
 #include <algorithm>
 #include <cstdio>
@@ -28,19 +31,24 @@ namespace {
 
 constexpr const char* usage =
     "compare_runs: the learning curves of several train runs, one chart per metric\n"
-    "  --runs DIR1,DIR2,...  --labels A,B,...  --out DIR  --x env_steps|iteration|minutes"
-    "  --smoke";
+    "  --runs DIR1,DIR2,...  --labels A,B,... (a label repeated: one band)  --out DIR\n"
+    "  --x env_steps|iteration|minutes  --smooth K  --smoke";
 
-// the metrics charted: log.csv column and chart title
-constexpr std::pair<const char*, const char*> metrics[] = {
-    {"mean_return", "MEAN RETURN"},
-    {"mean_episode_length", "MEAN EPISODE LENGTH"},
-    {"mean_terrain_level", "MEAN TERRAIN LEVEL"},
-    {"wm_total", "WORLD MODEL LOSS"},
-    {"wm_depth", "WORLD MODEL DEPTH MSE"},
-    {"value", "VALUE LOSS"},
-    {"action_std", "ACTION STD"},
-    {"amp_total", "AMP DISCRIMINATOR LOSS"},
+// the metrics charted: log.csv column, chart title, y axis
+struct Metric {
+  const char* column;
+  const char* title;
+  const char* y_label;
+};
+constexpr Metric metrics[] = {
+    {"mean_return", "MEAN RETURN", "RETURN"},
+    {"mean_episode_length", "MEAN EPISODE LENGTH", "LENGTH (CONTROL STEPS)"},
+    {"mean_terrain_level", "MEAN TERRAIN LEVEL", "LEVEL (ROW)"},
+    {"wm_total", "WORLD MODEL LOSS", "LOSS"},
+    {"wm_depth", "WORLD MODEL DEPTH MSE", "MSE"},
+    {"value", "VALUE LOSS", "LOSS"},
+    {"action_std", "ACTION STD", "STD (NORMALISED ACTION)"},
+    {"amp_total", "AMP DISCRIMINATOR LOSS", "LOSS"},
 };
 
 std::vector<std::string> split(const std::string& list) {
@@ -51,9 +59,9 @@ std::vector<std::string> split(const std::string& list) {
   return out;
 }
 
-// two logs of the shape train writes, for --smoke
+// three logs of the shape train writes, for --smoke
 void write_smoke_logs(const std::string& dir) {
-  for (int run = 0; run < 2; ++run) {
+  for (int run = 0; run < 3; ++run) {
     const std::string d = dir + "/run" + std::to_string(run);
     std::filesystem::create_directories(d);
     std::ofstream f(d + "/log.csv");
@@ -67,25 +75,31 @@ void write_smoke_logs(const std::string& dir) {
 
 int run(int argc, char** argv) {
   std::string runs, labels, out_dir = "comparison", x_axis = "env_steps";
+  int smooth = 1;
   train::Settings s;
   s.add("runs", runs, "comma-separated run directories (each with a log.csv)");
   s.add("labels", labels, "comma-separated legend labels (default: the directory names)");
   s.add("out", out_dir, "output directory");
   examples::add_choice(s, "x", {"env_steps", "iteration", "minutes"}, x_axis, "the x axis");
+  s.add("smooth", smooth, "moving-average window over the logged iterations (1: raw lines only)");
   std::vector<std::string> switches;
   if (!examples::parse_command_line(argc, argv, s,
                                     {{"--runs", "runs"},
                                      {"--labels", "labels"},
                                      {"--out", "out"},
-                                     {"--x", "x"}},
+                                     {"--x", "x"},
+                                     {"--smooth", "smooth"}},
                                     switches, {"--smoke"}, usage))
     return 0;
   if (examples::has(switches, "--smoke")) {
     const std::string dir = examples::fresh_smoke_dir("compare_runs");
     write_smoke_logs(dir);
-    runs = dir + "/run0," + dir + "/run1";
+    runs = dir + "/run0," + dir + "/run1," + dir + "/run2";
+    labels = "A,A,B";
+    smooth = 3;
     out_dir = dir + "/out";
   }
+  WMLOCO_REQUIRE(smooth >= 1, "compare_runs: --smooth must be >= 1, got ", smooth);
   const auto dirs = split(runs);
   WMLOCO_REQUIRE(!dirs.empty(), "compare_runs: --runs needs at least one run directory");
   auto names = split(labels);
@@ -113,7 +127,10 @@ int run(int argc, char** argv) {
   std::string summary = "| run | iterations | env steps | minutes |";
   std::string rule = "|---|---:|---:|---:|";
   std::vector<std::string> charted;
-  for (const auto& [column, title] : metrics) {
+  const std::string x_label = x_axis == "minutes"     ? "WALL TIME (MIN)"
+                              : x_axis == "iteration" ? "ITERATION"
+                                                      : "ENV STEPS";
+  for (const auto& [column, title, y_label] : metrics) {
     std::vector<train::Series> series;
     for (std::size_t i = 0; i < logs.size(); ++i) {
       const auto& h = logs[i].header;
@@ -121,7 +138,10 @@ int run(int argc, char** argv) {
       series.push_back({names[i], x_of(logs[i]), logs[i].column(column)});
     }
     if (series.empty()) continue;
-    core::write_png(out_dir + "/" + column + ".png", train::line_chart(title, series));
+    core::write_png(out_dir + "/" + column + ".png",
+                    train::line_chart(
+                        {.title = title, .x_label = x_label, .y_label = y_label, .smooth = smooth},
+                        series));
     charted.push_back(column);
     summary += std::string(" ") + column + " first → last |";
     rule += "---|";

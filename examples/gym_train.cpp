@@ -140,13 +140,16 @@ int with_task_type(const GymRunConfig& c, F&& f) {
 }
 
 const std::vector<examples::Curve> curves = {
-    {"mean_return", [](const train::IterationLog& l) { return l.mean_return; }},
-    {"mean_episode_length", [](const train::IterationLog& l) { return l.mean_episode_length; }},
-    {"loss_value", [](const train::IterationLog& l) { return l.update.value; }},
-    {"loss_surrogate", [](const train::IterationLog& l) { return l.update.surrogate; }},
-    {"kl", [](const train::IterationLog& l) { return l.update.kl; }},
-    {"learning_rate", [](const train::IterationLog& l) { return l.update.learning_rate; }},
-    {"action_std", [](const train::IterationLog& l) { return l.update.action_std; }},
+    {"mean_return", "RETURN", [](const train::IterationLog& l) { return l.mean_return; }},
+    {"mean_episode_length", "EPISODE LENGTH (STEPS)",
+     [](const train::IterationLog& l) { return l.mean_episode_length; }},
+    {"loss_value", "VALUE LOSS", [](const train::IterationLog& l) { return l.update.value; }},
+    {"loss_surrogate", "SURROGATE LOSS",
+     [](const train::IterationLog& l) { return l.update.surrogate; }},
+    {"kl", "KL (NATS)", [](const train::IterationLog& l) { return l.update.kl; }},
+    {"learning_rate", "LEARNING RATE",
+     [](const train::IterationLog& l) { return l.update.learning_rate; }},
+    {"action_std", "ACTION STD", [](const train::IterationLog& l) { return l.update.action_std; }},
 };
 
 /// Mean undiscounted return of the deterministic policy over `episodes` fresh episodes.

@@ -36,17 +36,23 @@ constexpr const char* usage =
 
 // the curves the README promises, from the logged history
 const std::vector<examples::Curve> curves = {
-    {"mean_return", [](const train::IterationLog& l) { return l.mean_return; }},
-    {"mean_episode_length", [](const train::IterationLog& l) { return l.mean_episode_length; }},
-    {"mean_terrain_level", [](const train::IterationLog& l) { return l.mean_terrain_level; }},
-    {"loss_surrogate", [](const train::IterationLog& l) { return l.update.surrogate; }},
-    {"loss_value", [](const train::IterationLog& l) { return l.update.value; }},
-    {"entropy", [](const train::IterationLog& l) { return l.update.entropy; }},
-    {"wm_proprio_mse", [](const train::IterationLog& l) { return l.update.wm_proprio; }},
-    {"wm_depth_mse", [](const train::IterationLog& l) { return l.update.wm_depth; }},
-    {"wm_reward_mse", [](const train::IterationLog& l) { return l.update.wm_reward; }},
-    {"wm_kl", [](const train::IterationLog& l) { return l.update.wm_kl; }},
-    {"amp_loss", [](const train::IterationLog& l) { return l.update.amp_total; }},
+    {"mean_return", "RETURN", [](const train::IterationLog& l) { return l.mean_return; }},
+    {"mean_episode_length", "EPISODE LENGTH (CONTROL STEPS)",
+     [](const train::IterationLog& l) { return l.mean_episode_length; }},
+    {"mean_terrain_level", "TERRAIN LEVEL (ROW)",
+     [](const train::IterationLog& l) { return l.mean_terrain_level; }},
+    {"loss_surrogate", "SURROGATE LOSS",
+     [](const train::IterationLog& l) { return l.update.surrogate; }},
+    {"loss_value", "VALUE LOSS", [](const train::IterationLog& l) { return l.update.value; }},
+    {"entropy", "ENTROPY (NATS)", [](const train::IterationLog& l) { return l.update.entropy; }},
+    {"wm_proprio_mse", "PROPRIO MSE",
+     [](const train::IterationLog& l) { return l.update.wm_proprio; }},
+    {"wm_depth_mse", "DEPTH MSE", [](const train::IterationLog& l) { return l.update.wm_depth; }},
+    {"wm_reward_mse", "REWARD MSE",
+     [](const train::IterationLog& l) { return l.update.wm_reward; }},
+    {"wm_kl", "KL (NATS)", [](const train::IterationLog& l) { return l.update.wm_kl; }},
+    {"amp_loss", "DISCRIMINATOR LOSS",
+     [](const train::IterationLog& l) { return l.update.amp_total; }},
 };
 
 // one code path for every simulator: the run directory, training, the Easy-tier evaluation

@@ -211,11 +211,16 @@ int run(int argc, char** argv) {
     for (auto& x : v) x = std::log10(std::max(x, 1e-12));
     return v;
   };
-  core::write_png(out_dir + "/depth_mse.png",
-                  train::line_chart("LOG10 DEPTH MSE PER TICK", tick_axis, log10_of(depth_med)));
+  core::write_png(
+      out_dir + "/depth_mse.png",
+      train::line_chart(
+          {.title = "DEPTH MSE PER TICK", .x_label = "TICK", .y_label = "LOG10 MEDIAN DEPTH MSE"},
+          {{"", tick_axis, log10_of(depth_med)}}));
   core::write_png(
       out_dir + "/proprio_mse.png",
-      train::line_chart("LOG10 MAX PROPRIO GROUP MSE", tick_axis, log10_of(proprio_max)));
+      train::line_chart(
+          {.title = "PROPRIO MSE PER TICK", .x_label = "TICK", .y_label = "LOG10 MAX GROUP MSE"},
+          {{"", tick_axis, log10_of(proprio_max)}}));
 
   // the figure: one row per shown tick, truth | reconstruction | |error|
   const int w = int(spec.depth_width), h = int(spec.depth_height), scale = 8, pad = 8;

@@ -2,6 +2,7 @@
 // What the training programs (train, gym_train) do with a run directory: open it (a new one, or
 // an existing one with --resume) with the resolved configuration, keep its log in step with the
 // checkpoint it resumes, and draw the learning curves of the logged iterations.
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -55,20 +56,30 @@ void resume_run(Runner& runner, const std::string& dir) {
   trim_log(dir, runner.iteration());
 }
 
-/// A curve: its file name and what it reads from an iteration's log.
-using Curve = std::pair<const char*, double (*)(const train::IterationLog&)>;
+/// A curve: its file name, its y axis (with the unit) and what it reads from an iteration's log.
+struct Curve {
+  const char* name;
+  const char* y_label;
+  double (*get)(const train::IterationLog&);
+};
 
-/// dir/curves/<name>.png for each curve, over env steps (or iterations).
+/// dir/curves/<name>.png for each curve, over env steps (or iterations): the raw values under
+/// their moving average over 2 % of the iterations.
 inline void write_curves(const std::string& dir, const std::vector<train::IterationLog>& logs,
                          const std::vector<Curve>& curves, bool over_env_steps) {
   std::vector<double> x;
   for (const auto& l : logs) x.push_back(double(over_env_steps ? l.env_steps : l.iteration));
   std::filesystem::create_directories(dir + "/curves");
-  for (const auto& [name, get] : curves) {
+  for (const auto& [name, y_label, get] : curves) {
     std::vector<double> y;
     for (const auto& l : logs) y.push_back(get(l));
-    const std::string title = std::string(name) + (over_env_steps ? " over env steps" : "");
-    core::write_png(dir + "/curves/" + name + ".png", train::line_chart(title, x, y));
+    std::string title = name;
+    std::replace(title.begin(), title.end(), '_', ' ');
+    const train::Chart chart{.title = title,
+                             .x_label = over_env_steps ? "ENV STEPS" : "ITERATION",
+                             .y_label = y_label,
+                             .smooth = std::max(1, int(logs.size() / 50))};
+    core::write_png(dir + "/curves/" + name + ".png", train::line_chart(chart, {{"", x, y}}));
   }
 }
 

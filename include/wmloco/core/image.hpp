@@ -5,7 +5,8 @@
 /// The encoder writes 8-bit grayscale (colour type 0) or RGB (colour type 2), one IDAT chunk
 /// holding a zlib stream of one fixed-Huffman deflate block with LZ77 matches, filter type 0 on
 /// every scanline: a small, dependency-free compressor that shrinks the flat-colour plots and
-/// views this library makes 10–100×. Also here: a colormap for scalar fields, nearest-neighbour
+/// views this library makes 10–100×. CTest `core.png_decodes_with_python_zlib` decodes what it
+/// writes with Python's zlib and compares every sample. Also here: a colormap for scalar fields, nearest-neighbour
 /// upscaling, and a line / dot rasteriser for plots and top views.
 
 #include <algorithm>
