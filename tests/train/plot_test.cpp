@@ -35,9 +35,9 @@ constexpr core::Rgb first{31, 119, 180}, second{214, 39, 40}, grid{225, 225, 225
     white{255, 255, 255}, text{20, 20, 20};
 const core::Rgb first_tint = train::detail::tint(first);
 
-// the plot area of a 640 × 360 chart: y in [44, 320], x from the y axis (found in the image: it
+// the plot area of a 640 × 360 chart: y in [48, 320], x from the y axis (found in the image: it
 // depends on the widest tick label) to 624
-constexpr int right = 624, top = 44, bottom = 320;
+constexpr int right = 624, top = 48, bottom = 320;
 int left_of(const core::Image& img) {
   for (int x = 0; x < img.width; ++x)
     if (img.get(x, (top + bottom) / 2) == core::Rgb{60, 60, 60}) return x;
@@ -92,6 +92,8 @@ TEST_CASE("tick labels use K and M and the decimals of the step", "[train][plot]
   CHECK(train::tick_labels({-0.04, -0.02, 0, 0.02}) == V{"-0.04", "-0.02", "0", "0.02"});
   CHECK(train::tick_labels({0.1, 0.2, 0.30000000000000004}) == V{"0.1", "0.2", "0.3"});
   CHECK(train::format_value(920.22) == "920");
+  CHECK(train::format_value(-1123.4) == "-1123");
+  CHECK(train::format_value(3e-5) == "3e-05");
   CHECK(train::format_value(8675328) == "8.68M");
 }
 

@@ -121,7 +121,7 @@ inline std::vector<std::string> tick_labels(const std::vector<double>& ticks) {
   return out;
 }
 
-/// A value for a legend: 3 significant digits, with K / M above 10 000.
+/// A value for a legend: 3 significant digits (whole numbers below 10 000), with K / M above.
 inline std::string format_value(double v) {
   char b[32];
   const double a = std::abs(v);
@@ -129,6 +129,8 @@ inline std::string format_value(double v) {
     std::snprintf(b, sizeof b, "%.3gM", v / 1e6);
   else if (a >= 1e4)
     std::snprintf(b, sizeof b, "%.3gK", v / 1e3);
+  else if (a >= 1e3)
+    std::snprintf(b, sizeof b, "%.0f", v);
   else
     std::snprintf(b, sizeof b, "%.3g", v);
   return b;
@@ -243,7 +245,7 @@ inline core::Image line_chart(const Chart& chart, const std::vector<Series>& ser
   const core::Rgb axis{60, 60, 60}, text{20, 20, 20}, grid{225, 225, 225};
   std::size_t widest = 0;
   for (const auto& t : y_text) widest = std::max(widest, t.size());
-  const int left = 14 + 8 * int(widest), right = chart.width - 16, top = 44,
+  const int left = 14 + 8 * int(widest), right = chart.width - 16, top = 48,
             bottom = chart.height - 40;
   auto px = [&](double v) {
     return left + int(std::lround((v - x0) / (x1 - x0) * (right - left)));
