@@ -27,6 +27,7 @@ endforeach()
 # the named flat-ground configuration's path: blind agent, flat schedule, flat protocol
 wmloco_add_smoke_test(train.flat train --config flat)
 wmloco_add_smoke_test(train.stairs train --config stairs)
+wmloco_add_smoke_test(gym_train.pendulum_fast gym_train --task Pendulum-v1 --config pendulum_fast)
 # the shipped walking policy still walks with this code: the flat protocol's bars, in full
 if(BUILD_TESTING AND WMLOCO_BUILD_TESTS)
   add_test(NAME example.evaluate.pretrained_g1_flat_ppo

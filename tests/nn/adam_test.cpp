@@ -59,3 +59,12 @@ TEST_CASE("clip_grad_norm returns the norm before clipping and scales like PyTor
   CHECK(arena.grads()(0) == 0.3);
   CHECK_THROWS(nn::clip_grad_norm(arena, 0.0));
 }
+
+TEST_CASE("the squared norm sums every scalar once, in the 8 partial sums and the tail",
+          "[nn][adam]") {
+  for (Index n : {0, 1, 7, 8, 9, 16, 19}) {
+    // integer squares: exact in double whatever the order of the sum
+    const VecX<float> x = VecX<float>::LinSpaced(n, 1.0f, float(n));
+    CHECK(nn::squared_norm_in_double(x) == double(n * (n + 1) * (2 * n + 1) / 6));
+  }
+}

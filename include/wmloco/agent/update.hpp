@@ -3,6 +3,7 @@
 /// paper), one Adam step per minibatch with rsl_rl's KL-adaptive learning rate and global-norm
 /// clip; the AMP discriminator trained beside it with its own optimiser.
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <vector>
@@ -241,8 +242,12 @@ namespace detail {
 /// Copies the chosen columns of a [dim × T·N] field: [dim × T·N] → [dim × columns].
 template <Scalar S>
 void gather(const MatX<S>& from, const std::vector<Index>& columns, MatX<S>& to) {
-  to.resize(from.rows(), static_cast<Index>(columns.size()));
-  for (std::size_t i = 0; i < columns.size(); ++i) to.col(Index(i)) = from.col(columns[i]);
+  const Index rows = from.rows();
+  to.resize(rows, static_cast<Index>(columns.size()));
+  if (rows == 0) return;  // a group this agent does not use
+  // plain copies: Eigen's per-column block assignment costs more than these few scalars
+  for (std::size_t i = 0; i < columns.size(); ++i)
+    std::copy_n(from.data() + columns[i] * rows, rows, to.data() + Index(i) * rows);
 }
 
 /// [T × N] per-step scalars at the chosen columns (column t·N + n is step t of env n), as a row.

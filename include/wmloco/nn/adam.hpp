@@ -8,6 +8,7 @@
 ///   p ← p − (lr / (1 − β1^t)) · m / (√v / √(1 − β2^t) + eps)
 /// eps is added after the square root of the bias-corrected second moment, as PyTorch does.
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 
@@ -79,13 +80,28 @@ void adam_step(const AdamConfig& cfg, AdamState<S>& state, ParamArena<S>& arena)
   p -= step_size * m / (v.sqrt() / bc2_sqrt + eps);
 }
 
+/// Σ x² over `x` accumulated in double (the arena may hold millions of scalars), in 8 running
+/// sums: one sum is a chain of dependent adds (≈ 4 cycles a scalar, 5 % of a small PPO
+/// update); independent ones vectorise.
+template <Scalar S>
+double squared_norm_in_double(const VecX<S>& x) {
+  constexpr Index lanes = 8;
+  std::array<double, lanes> part{};
+  const Index n = x.size(), whole = n - n % lanes;
+  for (Index i = 0; i < whole; i += lanes)
+    for (Index k = 0; k < lanes; ++k) part[k] += double(x[i + k]) * double(x[i + k]);
+  double sum = 0;
+  for (double p : part) sum += p;
+  for (Index i = whole; i < n; ++i) sum += double(x[i]) * double(x[i]);
+  return sum;
+}
+
 /// Scales all gradients so their global L2 norm is at most max_norm:
 /// coef = max_norm / (norm + 1e-6), applied when coef < 1. \return the norm before clipping
 template <Scalar S>
 S clip_grad_norm(ParamArena<S>& arena, S max_norm) {
   WMLOCO_REQUIRE(max_norm > 0, "clip_grad_norm: max_norm must be > 0, got ", max_norm);
-  // accumulate in double: the arena may hold millions of scalars
-  const S norm = static_cast<S>(arena.grads().template cast<double>().norm());
+  const S norm = static_cast<S>(std::sqrt(squared_norm_in_double(arena.grads())));
   const S coef = max_norm / (norm + S(1e-6));
   if (coef < 1) arena.grads() *= coef;
   return norm;
