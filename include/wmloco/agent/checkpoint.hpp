@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-#include <wmloco/agent/update.hpp>
+#include <wmloco/agent/collect.hpp>
 #include <wmloco/core/checksum.hpp>
 #include <wmloco/core/file.hpp>
 #include <wmloco/core/json.hpp>
