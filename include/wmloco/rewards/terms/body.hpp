@@ -13,19 +13,16 @@
 
 namespace wmloco::rewards {
 
-/// Hip-joint deviation (unitree_rl_gym `hip_pos`): Σ_{j ∈ hips} (q_j − q₀_j)² (rad²) over the
-/// hip roll and yaw joints. unitree_rl_gym squares q itself; q₀ = 0 on these joints for the G1,
-/// so the two agree there.
-template <Scalar S>
-struct HipDeviation {
-  static constexpr std::string_view name = "hip_deviation";
-  /// hip roll / yaw joint indices; default: the 12-DoF G1 order (left hip pitch, roll, yaw,
-  /// knee, ankle pitch, roll, then the right leg)
-  std::vector<Index> joints{1, 2, 7, 8};
+/// Joint-subset deviation: Σ_{j ∈ subset} (q_j − q₀_j)² (rad²). The table penalises two
+/// subsets this way (hips, upper body); `Subset` gives each instance its name and default joints.
+template <Scalar S, class Subset>
+struct JointDeviation {
+  static constexpr std::string_view name = Subset::name;
+  std::vector<Index> joints = Subset::default_joints();  ///< the subset's joint indices
   /// Validates the joint indices against J.
   void check(const StepInputs<S>& in) const {
     for (const Index k : joints)
-      WMLOCO_REQUIRE(k >= 0 && k < in.joint_pos.rows(), "reward term hip_deviation: joint index ",
+      WMLOCO_REQUIRE(k >= 0 && k < in.joint_pos.rows(), "reward term ", name, ": joint index ",
                      k, " out of range for ", in.joint_pos.rows(), " joints");
   }
   void evaluate(const StepInputs<S>& in, Eigen::Ref<RowVecX<S>> out) const {
@@ -39,6 +36,26 @@ struct HipDeviation {
     }
   }
 };
+
+/// Hip-joint deviation (unitree_rl_gym `hip_pos`) over the hip roll and yaw joints.
+/// unitree_rl_gym squares q itself; q₀ = 0 on these joints for the G1, so the two agree there.
+struct HipJoints {
+  static constexpr std::string_view name = "hip_deviation";
+  /// the 12-DoF G1 order (left hip pitch, roll, yaw, knee, ankle pitch, roll, then the right leg)
+  static std::vector<Index> default_joints() { return {1, 2, 7, 8}; }
+};
+template <Scalar S>
+using HipDeviation = JointDeviation<S, HipJoints>;
+
+/// Upper-body freeze over the waist and arm joints. The 12-DoF G1 has none, so the default list
+/// is empty and the term is identically 0 (kept so the schedule's row exists and a 23/29-DoF
+/// model only has to list its waist and arm joints).
+struct UpperBodyJoints {
+  static constexpr std::string_view name = "upper_body_freeze";
+  static std::vector<Index> default_joints() { return {}; }
+};
+template <Scalar S>
+using UpperBodyFreeze = JointDeviation<S, UpperBodyJoints>;
 
 /// Angular velocity xy L2: ω_x² + ω_y² (rad²/s², base frame).
 template <Scalar S>
@@ -122,32 +139,6 @@ struct MechanicalEnergy {
   static constexpr std::string_view name = "mechanical_energy";
   void evaluate(const StepInputs<S>& in, Eigen::Ref<RowVecX<S>> out) const {
     out = in.joint_torque.cwiseProduct(in.joint_vel).cwiseAbs().colwise().sum();
-  }
-};
-
-/// Upper-body freeze: Σ_{j ∈ upper} (q_j − q₀_j)² (rad²). The 12-DoF G1 has no upper-body
-/// joints, so the default index list is empty and the term is identically 0 (kept so the
-/// schedule's row exists and a 23/29-DoF model only has to list its waist and arm joints).
-template <Scalar S>
-struct UpperBodyFreeze {
-  static constexpr std::string_view name = "upper_body_freeze";
-  std::vector<Index> joints{};  ///< upper-body joint indices
-  /// Validates the joint indices against J.
-  void check(const StepInputs<S>& in) const {
-    for (const Index k : joints)
-      WMLOCO_REQUIRE(k >= 0 && k < in.joint_pos.rows(),
-                     "reward term upper_body_freeze: joint index ", k, " out of range for ",
-                     in.joint_pos.rows(), " joints");
-  }
-  void evaluate(const StepInputs<S>& in, Eigen::Ref<RowVecX<S>> out) const {
-    for (Index j = 0; j < out.size(); ++j) {
-      S r = 0;
-      for (const Index k : joints) {
-        const S e = in.joint_pos(k, j) - in.default_joint_pos[k];
-        r += e * e;
-      }
-      out[j] = r;
-    }
   }
 };
 
