@@ -28,22 +28,16 @@ constexpr const char* usage =
     "  --episodes N (>= 50)  --envs N  --backend reference|mujoco (mujoco: when built with it)\n"
     "  --config FILE  --set key=value  --smoke";
 
-terrain::Tier env_tier(eval::Tier t) {
-  if (t == eval::Tier::medium) return terrain::Tier::medium;
-  if (t == eval::Tier::hard) return terrain::Tier::hard;
-  return terrain::Tier::easy;
-}
-
-std::vector<eval::TerrainClass> classes_of(const std::string& v) {
-  if (v == "stairs") return {eval::TerrainClass::stairs};
-  if (v == "gap") return {eval::TerrainClass::gap};
-  if (v == "stones") return {eval::TerrainClass::stepping_stones};
+std::vector<terrain::TerrainClass> classes_of(const std::string& v) {
+  if (v == "stairs") return {terrain::TerrainClass::stairs};
+  if (v == "gap") return {terrain::TerrainClass::gap};
+  if (v == "stones") return {terrain::TerrainClass::stones};
   return {eval::all_terrains.begin(), eval::all_terrains.end()};
 }
-std::vector<eval::Tier> tiers_of(const std::string& v) {
-  if (v == "easy") return {eval::Tier::easy};
-  if (v == "medium") return {eval::Tier::medium};
-  if (v == "hard") return {eval::Tier::hard};
+std::vector<terrain::Tier> tiers_of(const std::string& v) {
+  if (v == "easy") return {terrain::Tier::easy};
+  if (v == "medium") return {terrain::Tier::medium};
+  if (v == "hard") return {terrain::Tier::hard};
   return {eval::all_tiers.begin(), eval::all_tiers.end()};
 }
 
@@ -58,16 +52,15 @@ void write(const std::string& path, const std::string& text) {
 template <class Sim>
 std::vector<eval::CellSummary> evaluate_cells(const examples::RunConfig& c,
                                               const eval::ProtocolConfig& protocol,
-                                              const std::vector<eval::TerrainClass>& classes,
-                                              const std::vector<eval::Tier>& tiers, Index envs,
+                                              const std::vector<terrain::TerrainClass>& classes,
+                                              const std::vector<terrain::Tier>& tiers, Index envs,
                                               const std::string& checkpoint, bool smoke) {
-  const auto method = examples::eval_method(c.agent.method);
+  const auto method = c.agent.method;
   std::optional<agent::Model<float>> model;
   std::vector<eval::CellSummary> cells;
   for (const auto cls : classes)
     for (const auto tier : tiers) {
-      env::Config e =
-          env::evaluation_config(env_tier(tier), examples::env_class(cls), c.env, c.env.seed);
+      env::Config e = env::evaluation_config(tier, cls, c.env, c.env.seed);
       e.num_envs = envs > 0 ? envs : std::min<Index>(c.env.num_envs, protocol.episodes);
       if (smoke) e.termination.episode_length = protocol.time_limit_s;
       examples::Rig<Sim> rig(c, e);
@@ -82,7 +75,7 @@ std::vector<eval::CellSummary> evaluate_cells(const examples::RunConfig& c,
       train::AgentPolicy<float> policy(*model, e.num_envs);
       cells.push_back(eval::evaluate_setting({method, cls, tier}, protocol, rig.task, policy));
       const auto& cell = cells.back();
-      std::cout << "  " << eval::name_of(cls) << " / " << eval::name_of(tier) << ": "
+      std::cout << "  " << eval::label_of(cls) << " / " << eval::label_of(tier) << ": "
                 << cell.successes << "/" << cell.episodes << " successes (" << cell.success_pct()
                 << " %, paper " << eval::paper::success_pct(method, cls, tier) << " %)\n"
                 << std::flush;

@@ -131,13 +131,10 @@ std::string fixed(double v) {
 template <class Sim>
 int view(examples::RunConfig& c, const std::string& dir, const std::string& out_dir, double seconds,
          int fps, sensors::SceneViewConfig vc, bool smoke) {
-  using terrain::TerrainClass;
-  const TerrainClass cls = c.terrain == "gap"      ? TerrainClass::gap
-                           : c.terrain == "stones" ? TerrainClass::stones
-                                                   : TerrainClass::stairs;  // stairs, mixed
   env::Config e = c.terrain == "flat"
                       ? env::flat_evaluation_config(c.env, c.env.seed)
-                      : env::evaluation_config(terrain::Tier::easy, cls, c.env, c.env.seed);
+                      : env::evaluation_config(terrain::Tier::easy, examples::eval_class(c.terrain),
+                                               c.env, c.env.seed);
   e.num_envs = 1;
   e.threads = 1;
   c.sim_threads = 1;

@@ -115,8 +115,7 @@ int train_and_evaluate(const examples::RunConfig& c, const train::Settings& s, b
     std::cout << table << "\n";
   } else if (evaluate) {
     const auto cls = examples::eval_class(c.terrain);
-    env::Config e =
-        env::evaluation_config(terrain::Tier::easy, examples::env_class(cls), c.env, c.env.seed);
+    env::Config e = env::evaluation_config(terrain::Tier::easy, cls, c.env, c.env.seed);
     e.num_envs = smoke ? 2 : std::min<Index>(c.env.num_envs, 50);
     eval::ProtocolConfig protocol;
     protocol.smoke = smoke;
@@ -124,11 +123,11 @@ int train_and_evaluate(const examples::RunConfig& c, const train::Settings& s, b
     if (smoke) protocol.time_limit_s = e.termination.episode_length = 1.0;
     examples::Rig<Sim> eval_rig(c, e);
     train::AgentPolicy<float> policy(runner.model(), e.num_envs);
-    const auto method = examples::eval_method(c.agent.method);
     std::cout << "evaluating at the Easy tier (" << protocol.episodes << " episodes, held-out "
               << "terrain, no pushes, no randomisation, " << protocol.time_limit_s << " s)...\n";
     const auto cell =
-        eval::evaluate_setting({method, cls, eval::Tier::easy}, protocol, eval_rig.task, policy);
+        eval::evaluate_setting({c.agent.method, cls, terrain::Tier::easy}, protocol, eval_rig.task,
+                               policy);
     const auto table = eval::main_table_markdown({cell});
     std::ofstream(dir + "/eval_easy.md") << table << "\n" << eval::gait_table_markdown({cell});
     std::ofstream(dir + "/eval_easy.csv") << eval::main_table_csv({cell});

@@ -121,9 +121,8 @@ int run(int argc, char** argv) {
   }
 
   // the evaluation tile: fixed command for the whole run
-  const terrain::TerrainClass cls = cls_arg == "run"
-                                        ? examples::env_class(examples::eval_class(c.terrain))
-                                        : terrain::class_from_name(cls_arg);
+  const terrain::TerrainClass cls =
+      cls_arg == "run" ? examples::eval_class(c.terrain) : terrain::class_from_name(cls_arg);
   const terrain::Tier tier = terrain::tier_from_name(tier_arg);
   env::Config e = env::evaluation_config(tier, cls, c.env, c.env.seed);
   e.num_envs = envs;

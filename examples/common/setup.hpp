@@ -132,28 +132,11 @@ inline void resolve_terrain(RunConfig& c) {
   cur.max_init_level = std::min(cur.max_init_level, cur.num_levels - 1);
 }
 
-/// The evaluation table's class of a run's training terrain (mixed: stairs).
-inline eval::TerrainClass eval_class(const std::string& terrain) {
-  if (terrain == "gap") return eval::TerrainClass::gap;
-  if (terrain == "stones") return eval::TerrainClass::stepping_stones;
-  return eval::TerrainClass::stairs;
-}
-
-/// The evaluation table's row of an agent.
-inline eval::Method eval_method(agent::Method m) {
-  return m == agent::Method::ppo ? eval::Method::ppo : eval::Method::wm_loco;
-}
-
-/// The terrain generator's class of an evaluation table's terrain.
-inline terrain::TerrainClass env_class(eval::TerrainClass t) {
-  switch (t) {
-    case eval::TerrainClass::gap:
-      return terrain::TerrainClass::gap;
-    case eval::TerrainClass::stepping_stones:
-      return terrain::TerrainClass::stones;
-    default:
-      return terrain::TerrainClass::stairs;
-  }
+/// The class a run is evaluated on: its training terrain's (mixed and flat: stairs).
+inline terrain::TerrainClass eval_class(const std::string& run_terrain) {
+  if (run_terrain == "gap") return terrain::TerrainClass::gap;
+  if (run_terrain == "stones") return terrain::TerrainClass::stones;
+  return terrain::TerrainClass::stairs;
 }
 
 /// The G1 as the reference stepper wants it.

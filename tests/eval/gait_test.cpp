@@ -113,7 +113,7 @@ TEST_CASE("the gait segment ends at the decision and failed episodes stay out of
   FakeEnv mixed({{stair_walk(1000, Termination::goal_reached), falling}});
   ZeroPolicy q;
   const auto records = run_protocol(smoke(2), mixed, q);
-  const CellSummary c = summarize({Method::wm_loco, TerrainClass::stairs, Tier::easy}, records);
+  const CellSummary c = summarize({Method::wmloco, TerrainClass::stairs, Tier::easy}, records);
   CHECK(c.successes == 1);
   CHECK(c.count(Outcome::fall) == 1);
   CHECK(c.gait.episodes == 1);

@@ -41,7 +41,7 @@ bool contains(const std::string& text, const std::string& part) {
 }  // namespace
 
 TEST_CASE("summaries count outcomes and put a Wilson interval on the success rate", "[eval]") {
-  const CellSummary c = summarize({Method::wm_loco, TerrainClass::stairs, Tier::easy},
+  const CellSummary c = summarize({Method::wmloco, TerrainClass::stairs, Tier::easy},
                                   records(47, 2, 1, 0, 0.5));
   CHECK(c.episodes == 50);
   CHECK(c.successes == 47);
@@ -56,11 +56,11 @@ TEST_CASE("summaries count outcomes and put a Wilson interval on the success rat
 
 TEST_CASE("Table main in Markdown and CSV holds ours and the paper's numbers", "[eval]") {
   const std::vector<CellSummary> cells{
-      summarize({Method::wm_loco, TerrainClass::stairs, Tier::easy}, records(47, 2, 1, 0, 0.5)),
+      summarize({Method::wmloco, TerrainClass::stairs, Tier::easy}, records(47, 2, 1, 0, 0.5)),
       summarize({Method::ppo, TerrainClass::stairs, Tier::easy}, records(44, 6, 0, 0, 0.45)),
-      summarize({Method::ppo, TerrainClass::stepping_stones, Tier::hard},
+      summarize({Method::ppo, TerrainClass::stones, Tier::hard},
                 records(0, 30, 20, 0, 0.4)),
-      summarize({Method::wm_loco, TerrainClass::stepping_stones, Tier::hard},
+      summarize({Method::wmloco, TerrainClass::stones, Tier::hard},
                 records(40, 1, 0, 9, 0.4)),
   };
   const std::string md = main_table_markdown(cells);
@@ -87,7 +87,7 @@ TEST_CASE("Table main in Markdown and CSV holds ours and the paper's numbers", "
 
 TEST_CASE("Table stairs-gait in Markdown and CSV holds ours and the paper's numbers", "[eval]") {
   const std::vector<CellSummary> cells{
-      summarize({Method::wm_loco, TerrainClass::stairs, Tier::hard}, records(46, 4, 0, 0, 0.55)),
+      summarize({Method::wmloco, TerrainClass::stairs, Tier::hard}, records(46, 4, 0, 0, 0.55)),
       summarize({Method::ppo, TerrainClass::stairs, Tier::hard}, records(45, 5, 0, 0, 0.41)),
       summarize({Method::ppo, TerrainClass::gap, Tier::hard}, records(0, 50, 0, 0, 0.3)),
   };
@@ -124,7 +124,7 @@ TEST_CASE("the episodes CSV has one row per episode with its record", "[eval]") 
   r[1].illegal_steps_by_foot[0] = 4;
   r[1].illegal_steps_by_foot[1] = 2;
   const std::string csv = episodes_csv(
-      {summarize({Method::wm_loco, TerrainClass::stepping_stones, Tier::hard}, r)});
+      {summarize({Method::wmloco, TerrainClass::stones, Tier::hard}, r)});
   CHECK(contains(csv, "method,terrain,tier,env,ordinal,outcome,end_reason,end_time_s,"
                       "crossing_time_s,first_illegal_time_s,illegal_steps,illegal_steps_left,"
                       "illegal_steps_right,progress_m,"));
@@ -135,16 +135,22 @@ TEST_CASE("the episodes CSV has one row per episode with its record", "[eval]") 
 }
 
 TEST_CASE("the paper's tables are stored as printed in the paper", "[eval]") {
-  CHECK(paper::success_pct(Method::wm_loco, TerrainClass::stairs, Tier::easy) == 94.2);
+  CHECK(paper::success_pct(Method::wmloco, TerrainClass::stairs, Tier::easy) == 94.2);
   CHECK(paper::success_pct(Method::ppo, TerrainClass::stairs, Tier::hard) == 91.3);
-  CHECK(paper::success_pct(Method::wm_loco, TerrainClass::gap, Tier::medium) == 100.0);
-  CHECK(paper::success_pct(Method::wm_loco, TerrainClass::stepping_stones, Tier::medium) == 88.3);
+  CHECK(paper::success_pct(Method::wmloco, TerrainClass::gap, Tier::medium) == 100.0);
+  CHECK(paper::success_pct(Method::wmloco, TerrainClass::stones, Tier::medium) == 88.3);
   CHECK(paper::gait(Method::ppo, paper::GaitMetric::steps_per_m, Tier::medium) == 5.04);
-  CHECK(paper::gait(Method::wm_loco, paper::GaitMetric::normalised_energy, Tier::hard) == 1.14);
-  CHECK(paper::gait(Method::wm_loco, paper::GaitMetric::torque_ratio, Tier::easy) == 0.59);
-  CHECK(generator_row(Tier::easy) == 1);
-  CHECK(generator_row(Tier::medium) == 4);
-  CHECK(generator_row(Tier::hard) == 9);
+  CHECK(paper::gait(Method::wmloco, paper::GaitMetric::normalised_energy, Tier::hard) == 1.14);
+  CHECK(paper::gait(Method::wmloco, paper::GaitMetric::torque_ratio, Tier::easy) == 0.59);
+  CHECK(terrain::tier_row(Tier::easy) == 1);
+  CHECK(terrain::tier_row(Tier::medium) == 4);
+  CHECK(terrain::tier_row(Tier::hard) == 9);
+  CHECK(paper::real_success_pct(TerrainClass::stones) == 100.0);
+  // the tables have no flat column and no row for the real course
+  CHECK_THROWS_WITH(paper::success_pct(Method::ppo, TerrainClass::flat, Tier::easy),
+                    Catch::Contains("no entry for flat"));
+  CHECK_THROWS_WITH(paper::gait(Method::ppo, paper::GaitMetric::steps_per_m, Tier::real),
+                    Catch::Contains("no entry for Real"));
 }
 
 TEST_CASE("the flat summary: no-fall rate with its Wilson interval, mean tracking error",

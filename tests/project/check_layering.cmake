@@ -13,7 +13,7 @@ set(allowed_sensors core terrain)
 set(allowed_rewards core)
 set(allowed_sim core terrain env/concepts env/readback)
 set(allowed_env core terrain sensors rewards)
-set(allowed_eval core env)
+set(allowed_eval core terrain env agent/method)
 set(allowed_train core autodiff nn rssm ppo amp agent terrain sensors rewards sim env eval)
 set(modules core autodiff nn rssm ppo amp agent terrain sensors rewards sim env eval train)
 

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include <wmloco/agent/method.hpp>
 #include <wmloco/amp/discriminator.hpp>
 #include <wmloco/core/check.hpp>
 #include <wmloco/nn/adam.hpp>
@@ -15,10 +16,6 @@
 #include <wmloco/rssm/config.hpp>
 
 namespace wmloco::agent {
-
-enum class Method { wmloco, ppo };
-
-inline const char* name_of(Method m) { return m == Method::wmloco ? "wmloco" : "ppo"; }
 
 /// Observation sizes the agent is built for (the env's spec, copied by the caller).
 struct Inputs {

@@ -3,6 +3,7 @@
 /// modes), as data, so every report prints them next to ours. Values from the paper's LaTeX
 /// macros (`\stairSoftWMEasy` …), copied in SPEC.md.
 
+#include <algorithm>
 #include <array>
 #include <limits>
 
@@ -12,6 +13,19 @@ namespace wmloco::eval::paper {
 
 inline constexpr double nan = std::numeric_limits<double>::quiet_NaN();
 
+namespace detail {
+/// Position of `x` in `all`, the tables' order of rows or columns (`all_methods`,
+/// `all_terrains`, `all_tiers`): the enums' values are not the tables' indices (agent::Method
+/// starts with WM-LOCO, terrain::TerrainClass with flat). Throws for what the tables lack.
+template <class E, std::size_t N>
+std::size_t index_in(const std::array<E, N>& all, E x) {
+  const auto it = std::find(all.begin(), all.end(), x);
+  WMLOCO_REQUIRE(it != all.end(), "eval::paper: the paper's tables have no entry for ",
+                 eval::label_of(x));
+  return std::size_t(it - all.begin());
+}
+}  // namespace detail
+
 /// Simulation success rate [%], Table main, indexed [method][terrain][tier].
 inline constexpr std::array<std::array<std::array<double, 3>, 3>, 2> success_table{{
     {{{87.0, 91.4, 91.3}, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}}},     // PPO
@@ -20,13 +34,14 @@ inline constexpr std::array<std::array<std::array<double, 3>, 3>, 2> success_tab
 
 /// Simulation success rate [%] of (method, terrain, tier) in Table main.
 inline double success_pct(Method m, TerrainClass t, Tier r) {
-  return success_table[std::size_t(m)][std::size_t(t)][std::size_t(r)];
+  return success_table[detail::index_in(all_methods, m)][detail::index_in(all_terrains, t)]
+                      [detail::index_in(all_tiers, r)];
 }
 
 /// Real-robot success rate of WM-LOCO [%] (10 trials per terrain), Table main's last column.
 inline double real_success_pct(TerrainClass t) {
   constexpr std::array<double, 3> real{90.0, 90.0, 100.0};
-  return real[std::size_t(t)];
+  return real[detail::index_in(all_terrains, t)];
 }
 
 /// Stepping-stone failure modes aggregated over the tiers [%] (Section 4); NaN where the
@@ -93,7 +108,8 @@ inline constexpr std::array<std::array<std::array<double, 3>, gait_metric_count>
 
 /// The paper's value of a stair gait metric for (method, tier).
 inline double gait(Method m, GaitMetric g, Tier r) {
-  return gait_table[std::size_t(m)][std::size_t(g)][std::size_t(r)];
+  return gait_table[detail::index_in(all_methods, m)][std::size_t(g)]
+                   [detail::index_in(all_tiers, r)];
 }
 
 }  // namespace wmloco::eval::paper

@@ -8,53 +8,50 @@
 #include <cstdint>
 #include <limits>
 
+#include <wmloco/agent/method.hpp>
 #include <wmloco/core/check.hpp>
 #include <wmloco/core/eigen.hpp>
 #include <wmloco/env/interface.hpp>
+#include <wmloco/terrain/levels.hpp>
 
 namespace wmloco::eval {
 
-/// The two methods of the paper's tables.
-enum class Method : std::uint8_t { ppo = 0, wm_loco };
-inline constexpr std::array<Method, 2> all_methods{Method::ppo, Method::wm_loco};
+// One vocabulary: the methods are the agent's enum (`agent/method.hpp`, the one agent header
+// eval may include: it includes nothing) and the terrain classes and tiers are the terrain
+// generator's (`terrain/levels.hpp`); eval names them here and adds only what its tables need:
+// the evaluated subsets in the paper's order and the paper's display labels.
+using agent::Method;
+using terrain::TerrainClass;
+using terrain::Tier;
 
-/// The terrain classes, one evaluated at a time.
-enum class TerrainClass : std::uint8_t { stairs = 0, gap, stepping_stones };
-inline constexpr std::array<TerrainClass, 3> all_terrains{
-    TerrainClass::stairs, TerrainClass::gap, TerrainClass::stepping_stones};
-
-/// The difficulty tiers: fixed rows of the 10-level generator grid (Appendix A).
-enum class Tier : std::uint8_t { easy = 0, medium, hard };
+/// The paper's tables' methods, terrain classes (one evaluated at a time) and difficulty tiers
+/// (fixed rows of the 10-level generator grid, `terrain::tier_row`), in the tables' order.
+inline constexpr std::array<Method, 2> all_methods{Method::ppo, Method::wmloco};
+inline constexpr std::array<TerrainClass, 3> all_terrains{TerrainClass::stairs,
+                                                          TerrainClass::gap, TerrainClass::stones};
 inline constexpr std::array<Tier, 3> all_tiers{Tier::easy, Tier::medium, Tier::hard};
 
-inline const char* name_of(Method m) { return m == Method::ppo ? "PPO" : "WM-LOCO"; }
+/// The paper's labels, as the report tables print them.
+inline const char* label_of(Method m) { return m == Method::ppo ? "PPO" : "WM-LOCO"; }
 
-inline const char* name_of(TerrainClass t) {
+inline const char* label_of(TerrainClass t) {
   switch (t) {
+    case TerrainClass::flat: return "flat";
     case TerrainClass::stairs: return "stairs";
     case TerrainClass::gap: return "gap";
-    case TerrainClass::stepping_stones: return "stepping stones";
+    case TerrainClass::stones: return "stepping stones";
   }
   return "unknown";
 }
 
-inline const char* name_of(Tier t) {
+inline const char* label_of(Tier t) {
   switch (t) {
     case Tier::easy: return "Easy";
     case Tier::medium: return "Medium";
     case Tier::hard: return "Hard";
+    case Tier::real: return "Real";
   }
   return "unknown";
-}
-
-/// The generator row a tier fixes the terrain at: Easy = 1, Medium = 4, Hard = 9.
-inline int generator_row(Tier t) {
-  switch (t) {
-    case Tier::easy: return 1;
-    case Tier::medium: return 4;
-    case Tier::hard: return 9;
-  }
-  return -1;
 }
 
 /// How one evaluated episode ended. Only `success` counts toward the success rate; `slow` and

@@ -20,7 +20,7 @@ namespace wmloco::eval {
 
 /// One (method, terrain, tier) setting.
 struct CellKey {
-  Method method = Method::wm_loco;
+  Method method = Method::wmloco;
   TerrainClass terrain = TerrainClass::stairs;
   Tier tier = Tier::easy;
   bool operator==(const CellKey&) const = default;
@@ -62,8 +62,8 @@ inline double gait_value(const GaitEpisode& g, paper::GaitMetric m) {
 /// Counts outcomes, the Wilson interval and the gait means of one setting.
 /// \pre records is not empty
 inline CellSummary summarize(const CellKey& key, const std::vector<EpisodeRecord>& records) {
-  WMLOCO_REQUIRE(!records.empty(), "eval::summarize: no episodes for ", name_of(key.method),
-                 " / ", name_of(key.terrain), " / ", name_of(key.tier));
+  WMLOCO_REQUIRE(!records.empty(), "eval::summarize: no episodes for ", label_of(key.method),
+                 " / ", label_of(key.terrain), " / ", label_of(key.tier));
   CellSummary c;
   c.key = key;
   c.episodes = int(records.size());
@@ -153,7 +153,7 @@ inline std::string main_table_markdown(const std::vector<CellSummary>& cells) {
   for (TerrainClass t : all_terrains)
     for (Tier r : all_tiers) {
       if (!detail::has_row(cells, t, r)) continue;
-      append(out, "| ", name_of(t), " | ", name_of(r), " |");
+      append(out, "| ", label_of(t), " | ", label_of(r), " |");
       for (Method m : all_methods) {
         const CellSummary* c = detail::find(cells, {m, t, r});
         append(out, " ", detail::ours_cell(c), " | paper: ", fixed(paper::success_pct(m, t, r), 1),
@@ -170,7 +170,7 @@ inline std::string main_table_markdown(const std::vector<CellSummary>& cells) {
     int n = 0;
     std::array<int, outcome_count> k{};
     for (Tier r : all_tiers)
-      if (const CellSummary* c = detail::find(cells, {m, TerrainClass::stepping_stones, r})) {
+      if (const CellSummary* c = detail::find(cells, {m, TerrainClass::stones, r})) {
         n += c->episodes;
         for (std::size_t o = 0; o < k.size(); ++o) k[o] += c->counts[o];
       }
@@ -180,7 +180,7 @@ inline std::string main_table_markdown(const std::vector<CellSummary>& cells) {
              "|---|---|---|---|\n";
       header = true;
     }
-    append(out, "| ", name_of(m), " (n=", std::to_string(n), ") |");
+    append(out, "| ", label_of(m), " (n=", std::to_string(n), ") |");
     for (Outcome o : {Outcome::fall, Outcome::stuck, Outcome::illegal_foothold}) {
       const double p = paper::stones_failure_pct(m, o);
       append(out, " ", fixed(100.0 * k[std::size_t(o)] / n, 1), " % (paper: ",
@@ -199,7 +199,7 @@ inline std::string main_table_csv(const std::vector<CellSummary>& cells) {
       "method,terrain,tier,episodes,successes,success_pct,wilson_lo_pct,wilson_hi_pct,"
       "paper_success_pct,fall,stuck,illegal_foothold,slow,blow_up\n";
   for (const CellSummary& c : cells) {
-    append(out, name_of(c.key.method), ",", name_of(c.key.terrain), ",", name_of(c.key.tier),
+    append(out, label_of(c.key.method), ",", label_of(c.key.terrain), ",", label_of(c.key.tier),
            ",", std::to_string(c.episodes), ",", std::to_string(c.successes), ",",
            fixed(c.success_pct(), 2), ",", fixed(100 * c.wilson.lo, 2), ",",
            fixed(100 * c.wilson.hi, 2), ",",
@@ -223,7 +223,7 @@ inline std::string episodes_csv(const std::vector<CellSummary>& cells) {
   out += "\n";
   for (const CellSummary& c : cells)
     for (const EpisodeRecord& r : c.records) {
-      append(out, name_of(c.key.method), ",", name_of(c.key.terrain), ",", name_of(c.key.tier),
+      append(out, label_of(c.key.method), ",", label_of(c.key.terrain), ",", label_of(c.key.tier),
              ",", std::to_string(r.env), ",", std::to_string(r.ordinal), ",", name_of(r.outcome),
              ",", env::name_of(r.end_reason), ",", csv_number(r.end_time_s, 3), ",",
              csv_number(r.crossing_time_s, 3), ",", csv_number(r.first_illegal_time_s, 3), ",",
@@ -247,7 +247,7 @@ inline std::string gait_table_markdown(const std::vector<CellSummary>& cells) {
   for (paper::GaitMetric g : paper::all_gait_metrics)
     for (Tier r : all_tiers) {
       if (!detail::has_row(cells, TerrainClass::stairs, r)) continue;
-      append(out, "| ", paper::label_of(g), " | ", paper::unit_of(g), " | ", name_of(r), " |");
+      append(out, "| ", paper::label_of(g), " | ", paper::unit_of(g), " | ", label_of(r), " |");
       for (Method m : all_methods) {
         const CellSummary* c = detail::find(cells, {m, TerrainClass::stairs, r});
         append(out, " ", c ? fixed(c->gait.value(g), 2) : std::string("—"), " | paper: ",
@@ -259,7 +259,7 @@ inline std::string gait_table_markdown(const std::vector<CellSummary>& cells) {
   for (Method m : all_methods)
     for (Tier r : all_tiers)
       if (const CellSummary* c = detail::find(cells, {m, TerrainClass::stairs, r}))
-        append(out, " ", name_of(m), " ", name_of(r), " ", std::to_string(c->gait.episodes), ";");
+        append(out, " ", label_of(m), " ", label_of(r), " ", std::to_string(c->gait.episodes), ";");
   out += ").\n";
   return out;
 }
@@ -271,7 +271,7 @@ inline std::string gait_table_csv(const std::vector<CellSummary>& cells) {
   for (const CellSummary& c : cells) {
     if (c.key.terrain != TerrainClass::stairs) continue;
     for (paper::GaitMetric g : paper::all_gait_metrics)
-      append(out, name_of(c.key.method), ",", name_of(c.key.tier), ",", paper::key_of(g), ",",
+      append(out, label_of(c.key.method), ",", label_of(c.key.tier), ",", paper::key_of(g), ",",
              paper::unit_of(g), ",", std::to_string(c.gait.episodes), ",",
              detail::csv_number(c.gait.value(g), 4), ",",
              detail::fixed(paper::gait(c.key.method, g, c.key.tier), 2), "\n");
