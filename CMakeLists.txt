@@ -8,7 +8,9 @@ include(CMakePackageConfigHelpers)
 option(WMLOCO_BUILD_TESTS "Build the Catch2 test suite" ${PROJECT_IS_TOP_LEVEL})
 option(WMLOCO_BUILD_EXAMPLES "Build the example programs" ${PROJECT_IS_TOP_LEVEL})
 option(WMLOCO_BUILD_BENCHMARKS "Build the microbenchmarks (never run by ctest)" OFF)
-option(WMLOCO_SANITIZE "Build tests and examples with AddressSanitizer + UBSan" OFF)
+set(WMLOCO_SANITIZE OFF CACHE STRING
+  "Sanitizer of our tests and examples: OFF, address (ASan + UBSan; ON means the same) or thread")
+set_property(CACHE WMLOCO_SANITIZE PROPERTY STRINGS OFF address thread)
 option(WMLOCO_NATIVE "Compile benchmarks and example programs with -march=native" ON)
 option(WMLOCO_WERROR "Treat warnings as errors in our own targets" OFF)
 option(WMLOCO_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; ASan + UBSan)" OFF)
@@ -41,10 +43,16 @@ if(OpenMP_CXX_FOUND)
 endif()
 target_compile_definitions(wmloco_dev INTERFACE WMLOCO_ENABLE_CHECKS=1
   WMLOCO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-if(WMLOCO_SANITIZE)
+if(WMLOCO_SANITIZE STREQUAL "thread")
+  target_compile_options(wmloco_dev INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
+  target_link_options(wmloco_dev INTERFACE -fsanitize=thread)
+elseif(WMLOCO_SANITIZE STREQUAL "address" OR WMLOCO_SANITIZE STREQUAL "ON")
   target_compile_options(wmloco_dev INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
     -fno-sanitize-recover=undefined)
   target_link_options(wmloco_dev INTERFACE -fsanitize=address,undefined)
+elseif(WMLOCO_SANITIZE)
+  message(FATAL_ERROR
+    "WMLOCO_SANITIZE must be OFF, address (or ON) or thread, got '${WMLOCO_SANITIZE}'")
 endif()
 
 if(WMLOCO_BUILD_TESTS OR WMLOCO_BUILD_BENCHMARKS)

@@ -11,7 +11,7 @@
 using namespace wmloco;
 
 TEST_CASE("parallel_for and parallel_for_balanced visit every item exactly once",
-          "[core][thread_pool]") {
+          "[core][thread_pool][threads]") {
   for (int threads : {1, 2, 3}) {
     core::ThreadPool pool(threads);
     for (Index n : {0, 1, 5, 1000}) {
@@ -36,7 +36,7 @@ TEST_CASE("parallel_for and parallel_for_balanced visit every item exactly once"
 }
 
 TEST_CASE("per-item random streams make results independent of the thread count",
-          "[core][thread_pool]") {
+          "[core][thread_pool][threads]") {
   const core::Rng root(123);
   auto run = [&](int threads) {
     core::ThreadPool pool(threads);
@@ -52,7 +52,7 @@ TEST_CASE("per-item random streams make results independent of the thread count"
   CHECK(run(1) == run(2));
 }
 
-TEST_CASE("an exception in a worker reaches the caller", "[core][thread_pool]") {
+TEST_CASE("an exception in a worker reaches the caller", "[core][thread_pool][threads]") {
   core::ThreadPool pool(2);
   CHECK_THROWS_AS(pool.parallel_for(10,
                                     [](Index b, Index, int) {
@@ -67,7 +67,7 @@ TEST_CASE("an exception in a worker reaches the caller", "[core][thread_pool]") 
 }
 
 TEST_CASE("dispatches reach threads that went to sleep, and the caller sleeps until they finish",
-          "[core][thread_pool]") {
+          "[core][thread_pool][threads]") {
   core::ThreadPool pool(3);
   const auto nap = 3 * core::ThreadPool::poll_time;
   std::vector<int> hits(30, 0);
@@ -84,7 +84,7 @@ TEST_CASE("dispatches reach threads that went to sleep, and the caller sleeps un
 TEST_CASE(
     "one shared pool per thread count; a busy pool runs another thread's call inline, a "
     "nested call is refused",
-    "[core][thread_pool]") {
+    "[core][thread_pool][threads]") {
   const auto a = core::ThreadPool::shared(2), b = core::ThreadPool::shared(2);
   CHECK(a.get() == b.get());
   CHECK(core::ThreadPool::shared(3).get() != a.get());

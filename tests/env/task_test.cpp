@@ -451,7 +451,7 @@ TEST_CASE("domain randomisation: on in training, off in evaluation", "[env]") {
   CHECK(r.task.world().tiles().size() == 1);
 }
 
-TEST_CASE("determinism: the same seed gives the same run on 1 and 2 threads", "[env]") {
+TEST_CASE("determinism: the same seed gives the same run on 1 and 2 threads", "[env][threads]") {
   auto run = [](int threads) {
     env::Config c = small_config(4, threads);
     c.termination.episode_length = 0.1;

@@ -59,7 +59,7 @@ MatX<double> rollout(int threads, Index n, std::uint64_t seed) {
 }  // namespace
 
 TEST_CASE("ReferenceSim: same seed gives bit-identical states on 1 and 2 threads",
-          "[sim][reference_sim]") {
+          "[sim][reference_sim][threads]") {
   const MatX<double> one = rollout(1, 5, 42);
   const MatX<double> two = rollout(2, 5, 42);
   CHECK((one.array() == two.array()).all());
@@ -104,7 +104,7 @@ TEST_CASE("ReferenceSim read-backs agree with the physics state", "[sim][referen
 }
 
 TEST_CASE("ReferenceSim: a blown-up env is flagged and does not poison the others",
-          "[sim][reference_sim]") {
+          "[sim][reference_sim][threads]") {
   const sim::G1 g = g1();
   const auto run = [&](bool explode) {
     sim::ReferenceSim s(g, {.num_envs = 3, .threads = 2});

@@ -178,12 +178,13 @@ void check_resume_is_exact(const std::string& name, const agent::Config& a_cfg) 
 
 }  // namespace
 
-TEST_CASE("a resumed run continues exactly: 4 iterations = 2 + resume + 2", "[train][resume]") {
+TEST_CASE("a resumed run continues exactly: 4 iterations = 2 + resume + 2",
+          "[train][resume][threads]") {
   check_resume_is_exact("wmloco_train_resume", small_agent(agent::Method::wmloco));
 }
 
 TEST_CASE("a slower world model (rssm.interval 5) resumes exactly too: the phase continues",
-          "[train][resume][interval]") {
+          "[train][resume][interval][threads]") {
   // 24 steps per rollout: the resume at iteration 2 falls at phase 48 % 5 = 3, with episodes
   // (horizon 30) restarting mid-interval
   auto a_cfg = small_agent(agent::Method::wmloco);
@@ -192,7 +193,7 @@ TEST_CASE("a slower world model (rssm.interval 5) resumes exactly too: the phase
 }
 
 TEST_CASE("a corrupt or missing latest checkpoint falls back to the previous one, exactly",
-          "[train][resume]") {
+          "[train][resume][threads]") {
   namespace fs = std::filesystem;
   const auto a_cfg = small_agent(agent::Method::ppo);
   const auto dir = (fs::temp_directory_path() / "wmloco_train_fallback").string();
