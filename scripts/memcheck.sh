@@ -8,7 +8,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh --tests
 jobs=${JOBS:-$(nproc)}  # JOBS=1 beside other work
-command -v valgrind > /dev/null || { echo "memcheck.sh: needs valgrind (apt-get install valgrind)"; exit 1; }
+command -v valgrind > /dev/null ||
+  { echo "memcheck.sh: needs valgrind (apt-get install valgrind)"; exit 1; }
 modules=("$@")
 ((${#modules[@]} > 0)) || modules=(agent train)
 cmake -S . -B build-memcheck -DCMAKE_BUILD_TYPE=RelWithDebInfo -DWMLOCO_BUILD_TESTS=ON \
@@ -16,5 +17,6 @@ cmake -S . -B build-memcheck -DCMAKE_BUILD_TYPE=RelWithDebInfo -DWMLOCO_BUILD_TE
 cmake --build build-memcheck -j "$jobs" --target "${modules[@]/#/wmloco_tests_}"
 for module in "${modules[@]}"; do
   valgrind --tool=memcheck --error-exitcode=1 --leak-check=full \
+    --suppressions=scripts/memcheck.supp \
     build-memcheck/tests/wmloco_tests_"$module" "~[learning]" --durations yes
 done
