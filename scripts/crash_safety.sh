@@ -56,6 +56,9 @@ while (( done_kills < kills )); do
   sleep "$(awk -v s="$RANDOM" -v m="$max_delay_ms" 'BEGIN { srand(s); printf "%.3f", rand() * m / 1000 }')"
   if kill -9 "$pid" 2>/dev/null; then
     wait "$pid" 2>/dev/null || true
+    # a kill before the first checkpoint leaves nothing to resume: it does not count (the next
+    # start begins afresh), so the final resume below always has a checkpoint to restore
+    (( $(checkpoint_iteration "$run") == 0 )) && continue
     done_kills=$((done_kills + 1))
     [[ -d $run/checkpoint.tmp ]] && inside_write=$((inside_write + 1))
   else
