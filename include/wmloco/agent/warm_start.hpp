@@ -46,25 +46,18 @@ inline std::vector<InputBlock> input_blocks(const Config& c, bool critic) {
 
 namespace detail {
 
-inline bool starts_with(std::string_view s, std::string_view p) {
-  return s.substr(0, p.size()) == p;
-}
-inline bool ends_with(std::string_view s, std::string_view p) {
-  return s.size() >= p.size() && s.substr(s.size() - p.size()) == p;
-}
-
 /// 0: not an input layer; 1: the actor's; 2: the critic's (an expert's first linear or the gate).
 inline int input_layer_of(std::string_view name) {
-  const bool input = ends_with(name, ".gate.w") || ends_with(name, ".l0.w");
+  const bool input = name.ends_with(".gate.w") || name.ends_with(".l0.w");
   if (!input) return 0;
-  if (starts_with(name, "actor.")) return 1;
-  if (starts_with(name, "critic.")) return 2;
+  if (name.starts_with("actor.")) return 1;
+  if (name.starts_with("critic.")) return 2;
   return 0;
 }
 
 /// Pathways only the new model may have: their input blocks start at zero weight.
 inline bool new_pathway(std::string_view name) {
-  return starts_with(name, "depth_encoder.") || starts_with(name, "wm.");
+  return name.starts_with("depth_encoder.") || name.starts_with("wm.");
 }
 
 /// W_target = W_source with its columns moved block by block, the new blocks' columns zero.
