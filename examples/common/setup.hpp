@@ -91,6 +91,12 @@ inline train::Settings make_settings(RunConfig& c) {
   s.add("env.randomization.added_mass", e.randomization.added_mass, "added base mass");
   s.add("env.randomization.push", e.randomization.push, "random pushes");
   s.add("env.terrain.rows", e.terrain.world.levels.num_rows, "curriculum levels (grid rows)");
+  s.add("env.terrain.riser_base", e.terrain.world.levels.riser_base,
+        "training stairs: riser at difficulty 0 [m] (paper 0.08; evaluation tiers keep the paper's)");
+  s.add("env.terrain.riser_slope", e.terrain.world.levels.riser_slope,
+        "training stairs: riser per unit difficulty [m] (paper 0.12)");
+  s.add("env.terrain.max_init_level", e.terrain.curriculum.max_init_level,
+        "curriculum: initial levels uniform in [0, this]");
   s.add("env.terrain.tile_size_x", e.terrain.world.tile.size_x, "tile length along travel [m]");
   s.add("env.terrain.tile_size_y", e.terrain.world.tile.size_y, "tile width [m]");
   s.add("env.terrain.spawn_margin", e.terrain.world.tile.spawn_margin,

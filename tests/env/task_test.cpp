@@ -450,6 +450,25 @@ TEST_CASE("domain randomisation: on in training, off in evaluation", "[env]") {
   CHECK(r.task.world().tiles().size() == 1);
 }
 
+TEST_CASE("evaluation tiers keep the paper's laws whatever the training grid used", "[env]") {
+  env::Config c = small_config(4);
+  c.terrain.world.columns = {terrain::TerrainClass::stairs};
+  c.terrain.world.levels.num_rows = 2;  // a gentler, shorter training grid
+  c.terrain.curriculum.num_levels = 2;
+  c.terrain.world.levels.riser_base = 0.02;
+  c.terrain.world.levels.riser_slope = 0.18;
+  {
+    Rig r(c);
+    for (const auto& t : r.task.world().tiles())
+      CHECK(t.params.riser == Approx(0.02 + 0.18 * t.params.difficulty));
+  }
+  env::Config e = env::evaluation_config(terrain::Tier::easy, terrain::TerrainClass::stairs, c);
+  Rig r(e);
+  const double riser = r.task.world().tiles().at(0).params.riser;
+  CHECK(riser >= 0.092);  // Table tier-dims, Easy: 9.2-10.4 cm
+  CHECK(riser <= 0.104);
+}
+
 TEST_CASE("determinism: the same seed gives the same run on 1 and 2 threads", "[env][threads]") {
   auto run = [](int threads) {
     env::Config c = small_config(4, threads);

@@ -1,7 +1,13 @@
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+#include <vector>
 
+#include <wmloco/core/file.hpp>
 #include <wmloco/terrain/fcl/collision.hpp>
+#include <wmloco/terrain/fcl/mesh.hpp>
 #include <wmloco/terrain/world.hpp>
 
 using namespace wmloco;
@@ -42,4 +48,103 @@ TEST_CASE("FCL bridge agrees with the analytic point and box queries", "[terrain
     CHECK((aabb.min_ - boxes[i].lo).norm() < 1e-9);
     CHECK((aabb.max_ - boxes[i].hi).norm() < 1e-9);
   }
+}
+
+namespace {
+
+// a binary STL of `corners` (9 floats per triangle)
+std::string binary_stl(const std::vector<float>& corners) {
+  const auto count = std::uint32_t(corners.size() / 9);
+  std::string bytes(84 + 50 * std::size_t(count), '\0');
+  std::memcpy(bytes.data() + 80, &count, 4);
+  for (std::uint32_t t = 0; t < count; ++t)
+    std::memcpy(bytes.data() + 84 + 50 * std::size_t(t) + 12, corners.data() + 9 * t, 36);
+  return bytes;
+}
+
+fcl_bridge::TriangleMesh<S> knee_mesh() {
+  return fcl_bridge::read_binary_stl<S>(
+      core::data_file("models/unitree_g1/meshes/left_knee_link.STL"));
+}
+
+}  // namespace
+
+TEST_CASE("binary STL: corners in order, bad files named", "[terrain][fcl]") {
+  const std::vector<float> two = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 1, 1, 2, 3};
+  const auto mesh = fcl_bridge::parse_binary_stl<S>(binary_stl(two), "two.stl");
+  REQUIRE(mesh.triangles() == 2);
+  CHECK(mesh.vertices.col(1) == Vec3<S>(1, 0, 0));
+  CHECK(mesh.vertices.col(5) == Vec3<S>(1, 2, 3));
+  std::string bytes = binary_stl(two);
+  CHECK_THROWS_WITH(fcl_bridge::parse_binary_stl<S>(bytes.substr(0, 100), "cut.stl"),
+                    Catch::Contains("cut.stl") && Catch::Contains("counts 2 triangles"));
+  CHECK_THROWS_WITH(fcl_bridge::parse_binary_stl<S>("solid x\nfacet normal 0 0 1\n", "a.stl"),
+                    Catch::Contains("a.stl"));
+  CHECK_THROWS_WITH(fcl_bridge::parse_binary_stl<S>(binary_stl({}), "empty.stl"),
+                    Catch::Contains("no triangle"));
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::memcpy(bytes.data() + 84 + 50 + 12 + 4, &nan, 4);
+  CHECK_THROWS_WITH(fcl_bridge::parse_binary_stl<S>(bytes, "nan.stl"),
+                    Catch::Contains("triangle 1") && Catch::Contains("non-finite"));
+  CHECK_THROWS_WITH(fcl_bridge::read_binary_stl<S>("no/such/file.stl"),
+                    Catch::Contains("no/such/file.stl"));
+}
+
+TEST_CASE("link mesh: FCL's distance is bracketed by the corners' exact distances",
+          "[terrain][fcl]") {
+  // the distance is 1-Lipschitz, so over triangle t it lies within t's diameter D_t of its
+  // nearest corner's: min_t (corner_t − D_t) ≤ d ≤ min over all corners
+  const auto mesh = knee_mesh();
+  fcl_bridge::LinkMesh<S> link(mesh);
+  CHECK(link.triangles() == mesh.triangles());
+  VecX<S> diameter(mesh.triangles());
+  for (Index t = 0; t < mesh.triangles(); ++t) {
+    diameter[t] = 0;
+    for (int k = 0; k < 3; ++k)
+      diameter[t] = std::max(diameter[t], (mesh.vertices.col(3 * t + k) -
+                                           mesh.vertices.col(3 * t + (k + 1) % 3)).norm());
+  }
+  const std::vector<core::Aabb<S>> boxes = {{{0, 0, -1}, {4, 2, 0}}, {{1, 0, 0}, {4, 2, 0.1}}};
+  const fcl_bridge::FclTerrain<S> terrain(boxes);
+  const BoxIndex<S> index(boxes, 0.5);
+  core::Rng rng(5);
+  int touching = 0, apart = 0;
+  for (int i = 0; i < 300; ++i) {
+    const core::Pose<S> pose{
+        Vec3<S>(rng.uniform<S>(0.7, 1.3), rng.uniform<S>(0.5, 1.5), rng.uniform<S>(0.2, 0.5)),
+        core::quat_from_rpy(rng.uniform<S>(-0.5, 0.5), rng.uniform<S>(-1, 1),
+                            rng.uniform<S>(-3, 3))};
+    S upper = std::numeric_limits<S>::infinity(), lower = upper;
+    for (Index t = 0; t < mesh.triangles(); ++t) {
+      S nearest = std::numeric_limits<S>::infinity();
+      for (int k = 0; k < 3; ++k)
+        nearest = std::min(nearest,
+                           index.signed_distance(pose.transform(mesh.vertices.col(3 * t + k))));
+      upper = std::min(upper, nearest);
+      lower = std::min(lower, nearest - diameter[t]);
+    }
+    const bool hit = link.collides(terrain, pose);
+    if (upper < 0) CHECK(hit);  // a corner inside a box
+    if (lower > 0) CHECK_FALSE(hit);
+    if (!hit) {
+      const S d = link.distance(terrain, pose);
+      CHECK(d <= upper + 1e-9);
+      CHECK(d >= lower - 1e-9);
+    }
+    (hit ? touching : apart) += 1;
+  }
+  CHECK(touching > 30);
+  CHECK(apart > 30);
+}
+
+TEST_CASE("link mesh: the knee mesh encloses the stepper's shin capsule axis, and reaches "
+          "further forward",
+          "[terrain][fcl]") {
+  // sim/g1.hpp's shin capsule: r 0.04 m from (0, 0, −0.05) to (0, 0, −0.26) in the knee frame
+  const auto mesh = knee_mesh();
+  const Vec3<S> lo = mesh.vertices.rowwise().minCoeff(), hi = mesh.vertices.rowwise().maxCoeff();
+  for (const S z : {-0.05, -0.26}) CHECK(core::Aabb<S>{lo, hi}.contains(Vec3<S>(0, 0, z)));
+  CHECK(hi.x() > 0.04 + 0.02);  // the knee cap: 2 cm in front of the capsule's surface
+  CHECK(hi.z() > -0.05 + 0.04);  // above the capsule's top
+  CHECK(lo.z() < -0.26 - 0.04);  // and below its bottom
 }

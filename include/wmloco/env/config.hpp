@@ -4,6 +4,7 @@
 /// paper's or unitree_rl_gym's G1 value (named on each field); `validate` checks every field
 /// with `WMLOCO_REQUIRE` naming it; `evaluation_config` sets the paper's evaluation protocol.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -245,8 +246,14 @@ inline void validate(const Config& c) {
 /// The paper's evaluation protocol on one held-out tile of `cls` at `tier`: 45 s episodes, no
 /// pushes, no DR, no observation or actuator noise, no curriculum, spawn without yaw jitter,
 /// terrain from the eval split with experiment seed `seed`, the schedule matching the class.
+/// The tiers are rows of the paper's grid, so the difficulty laws are the paper's whatever the
+/// training grid used (`base`'s rows, riser law, …).
 inline Config evaluation_config(terrain::Tier tier, terrain::TerrainClass cls, Config base = {},
                                 std::uint64_t seed = 0) {
+  base.terrain.world.levels = terrain::LevelConfig<double>{};
+  base.terrain.curriculum.num_levels = base.terrain.world.levels.num_rows;
+  base.terrain.curriculum.max_init_level =
+      std::min(base.terrain.curriculum.max_init_level, base.terrain.curriculum.num_levels - 1);
   base.evaluation = true;
   base.termination.episode_length = 45.0;
   base.randomization.friction = false;
@@ -269,8 +276,6 @@ inline Config evaluation_config(terrain::Tier tier, terrain::TerrainClass cls, C
 /// legged_gym-style commands — forward 0.3–1.0 m/s, lateral ±0.3 m/s, yaw rate ±0.5 rad/s drawn
 /// (not heading-driven), resampled every 10 s, never standing — and the flat schedule.
 inline Config flat_evaluation_config(Config base, std::uint64_t seed = 0) {
-  // a flat tile is the same at every level; the tier's row must exist in the generator's grid
-  base.terrain.world.levels.num_rows = terrain::LevelConfig<double>{}.num_rows;
   base = evaluation_config(terrain::Tier::easy, terrain::TerrainClass::flat, std::move(base),
                            seed);
   base.termination.episode_length = 20.0;

@@ -89,6 +89,10 @@ template <Scalar S>
 void validate(const LevelConfig<S>& cfg) {
   WMLOCO_REQUIRE(cfg.num_rows >= 1 && cfg.num_rows <= 10,
                  "LevelConfig.num_rows must be in [1, 10], got ", cfg.num_rows);
+  WMLOCO_REQUIRE(cfg.riser_base > 0, "LevelConfig.riser_base must be > 0, got ", cfg.riser_base);
+  WMLOCO_REQUIRE(cfg.riser_base + cfg.riser_slope > 0,
+                 "LevelConfig.riser_slope must keep the riser at difficulty 1 > 0, got riser_base ",
+                 cfg.riser_base, " + riser_slope ", cfg.riser_slope);
   for (int r = 0; r < cfg.num_rows; ++r) {
     WMLOCO_REQUIRE(cfg.steps_per_row[static_cast<std::size_t>(r)] >= 1,
                    "LevelConfig.steps_per_row[", r, "] must be >= 1, got ",
