@@ -2,13 +2,15 @@
 // for a flat-ground policy, the Easy tier of the run's terrain otherwise), the deterministic
 // policy, a follow camera at a 3/4 view. Draws the G1's links from the model's collision geoms
 // (leg links, soles, pelvis and torso boxes; the fixed arms are not drawn), the terrain shaded by
-// height, feet in contact in green, the depth image the policy sees as an inset (unless blind), and
-// command and measured speed as text. Writes PNG frames, an animated PNG, and an MP4 when ffmpeg is
-// on PATH.
+// height, feet in contact in green, a knee link whose mesh touches the terrain (FCL, exact) in
+// red, the depth image the policy sees as an inset (unless blind), and command and measured
+// speed as text. Counts the knee links' terrain contacts by their meshes beside the stepper's
+// shin capsules. Writes PNG frames, an animated PNG, and an MP4 when ffmpeg is on PATH.
 //
 //   rollout_view --run-dir DIR | --pretrained NAME [--seconds 10] [--fps 25] [--out DIR]
 //                [--backend reference|mujoco] [--config FILE] [--set key=value ...] [--smoke]
 //                (view.width / view.height: the frame size, 640 × 360)
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -18,6 +20,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "common/knee_meshes.hpp"
 #include "common/setup.hpp"
 #include <wmloco/sensors/scene_view.hpp>
 
@@ -40,7 +43,8 @@ core::Rgb body_colour(const std::string& name) {
 // the robot at env 0 of `sim` as world-frame primitives: every body's link to its parent, the
 // model's collision geoms, and a head on the torso
 template <class Sim>
-std::vector<sensors::ScenePrimitive> robot_primitives(const sim::G1& robot, const Sim& s) {
+std::vector<sensors::ScenePrimitive> robot_primitives(const sim::G1& robot, const Sim& s,
+                                                      const std::array<bool, 2>& knee_strikes) {
   using Kind = sensors::ScenePrimitive::Kind;
   const auto& bodies = robot.model.bodies;
   std::vector<Index> index(bodies.size());  // model body → the sim's read-back block
@@ -60,7 +64,13 @@ std::vector<sensors::ScenePrimitive> robot_primitives(const sim::G1& robot, cons
     const auto p = pose(i);
     const bool foot = int(i) == robot.left_foot || int(i) == robot.right_foot;
     const bool in_contact = foot && s.contact_forces().col(0).segment(3 * index[i], 3).norm() > 1.0;
-    const core::Rgb colour = in_contact ? core::Rgb{60, 200, 90} : body_colour(bodies[i].name);
+    const std::size_t knee = bodies[i].name == examples::KneeMeshes::links[0]   ? 0
+                             : bodies[i].name == examples::KneeMeshes::links[1] ? 1
+                                                                                 : 2;
+    const bool strike = knee < 2 && knee_strikes[knee];
+    const core::Rgb colour = in_contact ? core::Rgb{60, 200, 90}
+                             : strike   ? core::Rgb{220, 40, 40}
+                                        : body_colour(bodies[i].name);
     if (bodies[i].parent >= 0) {
       sensors::ScenePrimitive link;
       link.kind = Kind::capsule;
@@ -161,9 +171,19 @@ int view(examples::RunConfig& c, const std::string& dir, const std::string& out_
   Vec3<double> target = rig.sim.base_position().col(0) - Vec3<double>(0, 0, 0.15);
   double render_s = 0;
   long falls = 0;
+  examples::KneeMeshes knees(rig.task.world(), rig.sim);
+  std::array<bool, 2> knee_strikes{};
+  long mesh_strikes = 0, capsule_strikes = 0, missed_by_capsules = 0;
   for (long k = 0; k < steps; ++k) {
     policy.act(obs, actions);
     rig.task.step(actions, obs, info);
+    for (std::size_t j = 0; j < 2; ++j) {
+      knee_strikes[j] = knees.mesh_touches(rig.sim, 0, j);
+      const bool capsule = knees.simulator_touches(rig.sim, 0, j);
+      mesh_strikes += knee_strikes[j];
+      capsule_strikes += capsule;
+      missed_by_capsules += knee_strikes[j] && !capsule;
+    }
     if (info.terminated[0] || info.truncated[0]) {
       policy.reset({0});
       falls += info.terminated[0];
@@ -174,7 +194,7 @@ int view(examples::RunConfig& c, const std::string& dir, const std::string& out_
     if (k % every != 0) continue;
     const auto t0 = std::chrono::steady_clock::now();
     const auto camera = sensors::look_at(target + Vec3<double>(1.6, -2.2, 0.75), target);
-    core::Image frame = scene.render(rig.task.world(), camera, robot_primitives(robot, rig.sim));
+    core::Image frame = scene.render(rig.task.world(), camera, robot_primitives(robot, rig.sim, knee_strikes));
     const auto& cmd = rig.task.commands();
     const auto& vel = rig.sim.base_lin_vel_base();
     const auto& yaw = rig.sim.base_ang_vel_base();
@@ -212,6 +232,10 @@ int view(examples::RunConfig& c, const std::string& dir, const std::string& out_
       "frames/s\n",
       frames.size(), double(steps) * spec.control_dt, shown_fps, falls, falls == 1 ? "" : "s",
       double(frames.size()) / std::max(render_s, 1e-9));
+  std::printf(
+      "  knee links on the terrain (red in the frames): %ld link-steps by their meshes (FCL), "
+      "%ld by the stepper's shin capsules, %ld seen only by the meshes\n",
+      mesh_strikes, capsule_strikes, missed_by_capsules);
   std::cout << "  " << out_dir << "/rollout.png   animated PNG (browsers play it)\n"
             << "  " << out_dir << "/frames/       the frames\n";
   if (!smoke && std::system("command -v ffmpeg > /dev/null 2>&1") == 0) {

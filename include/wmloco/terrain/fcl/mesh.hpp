@@ -85,11 +85,6 @@ class LinkMesh {
     place(pose);
     return terrain.collides(object_);
   }
-  /// The smallest distance from the mesh at `pose` to the terrain (0 when touching) [m].
-  S distance(const FclTerrain<S>& terrain, const core::Pose<S>& pose) {
-    place(pose);
-    return std::max(S(0), terrain.distance(object_));
-  }
 
  private:
   static std::shared_ptr<fcl::BVHModel<fcl::OBBRSS<S>>> build(const TriangleMesh<S>& mesh) {
