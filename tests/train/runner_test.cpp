@@ -246,7 +246,7 @@ TEST_CASE("a corrupt or missing latest checkpoint falls back to the previous one
     CHECK(resume_from(4) == latest);
   }
   SECTION("both damaged: the error names the latest's file") {
-    for (const std::string d : {latest, latest + ".prev"}) {
+    for (const std::string& d : {latest, latest + ".prev"}) {
       std::string bytes = core::read_file(d + "/plane_env.bin");
       bytes[20] = static_cast<char>(bytes[20] ^ 1);
       core::write_file_atomic(d + "/plane_env.bin", bytes);

@@ -169,8 +169,8 @@ class StateReader {
       std::memcpy(&elem, bytes_.data() + at + 4 + len, 4);
       std::memcpy(&rows, bytes_.data() + at + 8 + len, 8);
       std::memcpy(&cols, bytes_.data() + at + 16 + len, 8);
-      where = "field '" + name + "' (" + std::to_string(i + 1) + " of " +
-              std::to_string(count_) + ")";
+      const std::string label = name.empty() ? "an unnamed field" : "field '" + name + "'";
+      where = label + " (" + std::to_string(i + 1) + " of " + std::to_string(count_) + ")";
       const auto limit = static_cast<std::int64_t>(bytes_.size());
       if (rows < 0 || cols < 0 || elem > bytes_.size() || rows > limit || cols > limit ||
           (cols > 0 && rows > limit / cols))
@@ -181,7 +181,7 @@ class StateReader {
       std::memcpy(&field_crc, bytes_.data() + at + size, 4);
       if (field_crc != crc32c(bytes_.data() + at, size)) break;
       at += size + 4;
-      where = "the bytes after field '" + name + "'";  // (a later field, or the file's end)
+      where = "the bytes after " + label;  // (a later field, or the file's end)
     }
     WMLOCO_REQUIRE(false, "state file '", path_, "' does not match its checksum (stored ",
                    hex8(stored), ", computed ", hex8(computed), "; first damage in ", where,
