@@ -70,7 +70,7 @@ void decide_terminations(const TaskModel& m, TaskState& s, TaskWorkspace& ws, co
       r = Termination::blow_up;
     } else if (tilt > t.max_tilt || low || hit) {
       r = Termination::fall;
-    } else if (t.goal_line && m.tile(s.tile, e).goal.crossed(pos(0, e))) {
+    } else if (t.goal_line && env_tile(m, s, e).goal.crossed(pos(0, e))) {
       r = Termination::goal_reached;
     } else if (t.stuck && s.steps[ue] % m.stuck_steps == 0) {
       if (!s.standing[ue] && pos(0, e) - s.stuck_x[ue] < t.stuck_progress)
@@ -122,7 +122,7 @@ void reset_envs(const TaskModel& m, TaskState& s, TaskWorkspace& ws, Sim& sim,
     s.tile[ue] = c.terrain.grid
                      ? s.curriculum.level[ue] * m.world.cols() + s.curriculum.column[ue]
                      : 0;
-    const Vec3<double> spawn = spawn_point(m, m.tile(s.tile, e), r);
+    const Vec3<double> spawn = spawn_point(m, env_tile(m, s, e), r);
     const double yaw =
         c.terrain.spawn_yaw > 0 ? r.uniform(-c.terrain.spawn_yaw, c.terrain.spawn_yaw) : 0.0;
     const Quat<double> q = core::quat_from_rpy(0.0, 0.0, yaw);

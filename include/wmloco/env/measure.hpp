@@ -65,7 +65,7 @@ void measure_step(const TaskModel& m, TaskState& s, const TaskWorkspace& ws, con
   for (Index e = begin; e < end; ++e) {
     const auto ue = static_cast<std::size_t>(e);
     info.base_position.col(e) = pos.col(e).template cast<S>();
-    info.goal_distance(e) = S(pos(0, e) - m.tile(s.tile, e).goal.x);
+    info.goal_distance(e) = S(pos(0, e) - env_tile(m, s, e).goal.x);
     info.episode_time(e) = S(double(s.steps[ue]) * dt);
     info.foot_contact.col(e) = in.foot_contact.col(e).template cast<S>();
     info.foot_position.col(e) = s.foot_pos.col(e).template cast<S>();

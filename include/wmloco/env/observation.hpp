@@ -99,9 +99,9 @@ void write_proprio_frame(const TaskModel& m, TaskState& s, const Sim& sim, Index
   if (o.noise_level > 0) add_observation_noise(m, s, e, f);
 }
 
-/// Env e's privileged critic observation, column e of `out`: base velocity, the height scan (base height above
-/// the terrain at a base-yaw-aligned grid, −pit_depth where there is no surface, clipped to
-/// ±1 m), foot contacts. `heights` is the calling thread's scratch.
+/// Env e's privileged critic observation, column e of `out`: base velocity, the height scan
+/// (legged_gym's clip(z_base − 0.5 − h, ±1 m) at a base-yaw-aligned grid, h = −pit_depth where
+/// there is no surface), foot contacts. `heights` is the calling thread's scratch.
 template <RobotSim Sim, Scalar S>
 void write_privileged(const TaskModel& m, const TaskState& s, const Sim& sim, Index e,
                       MatX<S>& out, TaskWorkspace::Heights& heights) {

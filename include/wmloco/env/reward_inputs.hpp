@@ -42,7 +42,7 @@ void fill_reward_inputs(const TaskModel& m, const TaskState& s, TaskWorkspace& w
     in.tread_ratio.col(e).setZero();
     in.stone_ratio.col(e).setZero();
     in.stone_plateau_ratio.col(e).setZero();
-    const auto& t = m.tile(s.tile, e);
+    const auto& t = env_tile(m, s, e);
     const int tile_index = s.tile[ue];
     const int tr0 = m.tread_offset[static_cast<std::size_t>(tile_index)];
     const int st0 = m.stone_offset[static_cast<std::size_t>(tile_index)];

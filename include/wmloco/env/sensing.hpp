@@ -1,7 +1,7 @@
 #pragma once
 /// \file After the physics: the sim's read-backs checked, the quantities derived from them
-/// (projected gravity, yaw, foot and torso poses, the AMP state), and the feet sensed against the terrain
-/// (sole points in world, zone counts, support ratio, points above a pit).
+/// (projected gravity, yaw, foot and torso poses, the AMP state), and the feet sensed against
+/// the terrain (sole points in world, zone counts, support ratio, points above a pit).
 
 #include <utility>
 

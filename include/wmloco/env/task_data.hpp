@@ -118,10 +118,6 @@ struct TaskModel {
     default_pose = Eigen::Map<const VecX<double>>(config.robot.default_pose.data(), joints);
   }
 
-  /// The tile env `e` stands on.
-  const terrain::Tile<double>& tile(const std::vector<int>& tile_of_env, Index e) const {
-    return world.tiles()[static_cast<std::size_t>(tile_of_env[static_cast<std::size_t>(e)])];
-  }
   /// Terrain height at (x, y); a pit's floor where there is no surface.
   double surface_at(double x, double y) const {
     const double h = world.height_at(x, y);
@@ -274,6 +270,11 @@ struct TaskState {
     return mc;
   }
 };
+
+/// The tile env `e` is on (its curriculum cell, or the evaluation's one tile).
+inline const terrain::Tile<double>& env_tile(const TaskModel& m, const TaskState& s, Index e) {
+  return m.world.tiles()[static_cast<std::size_t>(s.tile[static_cast<std::size_t>(e)])];
+}
 
 /// Per-step scratch, sized once from the model (no allocation in a step), never saved.
 struct TaskWorkspace {
