@@ -249,7 +249,7 @@ std::string joined(const T& xs, F f) {
 }
 
 /// What a runtime needs beside the graph: how actions become joint targets, and what each
-/// input holds (the observation the env assembles, env/task.hpp).
+/// input holds (the observation the env assembles, env/observation.hpp).
 std::vector<std::pair<std::string, std::string>> metadata(const agent::Config& a,
                                                           const env::Config& e,
                                                           const env::ObservationSpec& spec,

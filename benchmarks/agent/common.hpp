@@ -20,7 +20,8 @@ namespace wmloco::bench {
 
 /// agent::Config defaults (what examples/common/setup.hpp default_config uses) with the inputs
 /// train::agent_inputs takes from the G1 12-DoF task's ObservationSpec under env::Config
-/// defaults (env/task.hpp spec(): frame 3·joints + 6, privileged 3 + nx·ny + 2).
+/// defaults (env/observation.hpp `observation_spec`: frame 3·joints + 6, privileged
+/// 3 + nx·ny + 2).
 inline agent::Config g1_agent_config() {
   constexpr Index joints = 12;
   const env::Config e{};
