@@ -553,6 +553,31 @@ TEST_CASE("measurements: base, feet, power and AMP transition are filled", "[env
   CHECK(r.info.torque_ratio(0) > 0);
 }
 
+TEST_CASE("the step before: foot velocity, pelvis acceleration, action rate against it",
+          "[env]") {
+  Rig r(small_config(2));
+  const double dt = r.task.spec().control_dt;
+  MatX<double> a1 = MatX<double>::Constant(12, 2, 0.3), a2 = MatX<double>::Constant(12, 2, -0.2);
+  a1(0, 1) = 0.5;
+  r.step(a1);
+  const MatX<double> feet = r.info.foot_position;
+  const MatX<double> joint_vel = r.sim.joint_vel();
+  const MatX<double> base_vel = r.sim.base_lin_vel_world();
+  r.step(a2);
+  const rewards::StepInputs<double>& in = r.task.reward_inputs();
+  CHECK(in.prev_action.isApprox(a1));
+  CHECK(in.action.isApprox(a2));
+  CHECK(in.joint_vel_prev.isApprox(joint_vel));
+  CHECK_FALSE(in.joint_vel.isApprox(joint_vel));
+  for (Index e = 0; e < 2; ++e) {
+    const MatX<double> foot_vel = (r.info.foot_position.col(e) - feet.col(e)) / dt;
+    CHECK(in.foot_vel.col(e).isApprox(foot_vel));
+    CHECK(r.info.pelvis_acceleration(e) ==
+          Approx((r.sim.base_lin_vel_world().col(e) - base_vel.col(e)).norm() / dt));
+    CHECK(r.info.action_rate(e) == Approx((a2.col(e) - a1.col(e)).norm()));
+  }
+}
+
 TEST_CASE("config: bad fields are named", "[env]") {
   env::Config c = small_config(1);
   c.command.standing_share = 1.5;
