@@ -3,7 +3,7 @@
 /// - `TaskModel`: what is fixed once the task is built — the configuration in force, sizes,
 ///   body indices, step counts, the camera, the foot grid, the world and its zone index, the
 ///   reward schedule;
-/// - `TaskState`: what one step hands to the next — exactly what a checkpoint saves
+/// - `TaskState`: what one step hands to the next — exactly the task's part of a checkpoint
 ///   (`TaskState::state_fields`), so a resumed task continues bit-exactly;
 /// - `TaskWorkspace`: per-step scratch, sized once, recomputed every step (never saved).
 /// The stages (`commands.hpp`, `actions.hpp`, `sensing.hpp`, `episodes.hpp`,
@@ -167,7 +167,8 @@ struct TaskModel {
   }
 };
 
-/// What one step hands to the next: exactly the fields a checkpoint saves (`state_fields`).
+/// What one step hands to the next: exactly the task's part of a checkpoint (`state_fields`;
+/// the sim's state and the pending observations are saved beside it by the task).
 struct TaskState {
   std::vector<core::Rng> rngs;  ///< env e's stream `Rng(seed).split(e)`
   terrain::CurriculumState curriculum;
