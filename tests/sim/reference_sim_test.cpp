@@ -158,6 +158,17 @@ TEST_CASE("ReferenceSim domain randomisation: friction and added base mass act p
   };
   CHECK(weight(1) - weight(0) == Approx(5.0 * 9.81).epsilon(0.05));
   CHECK(s.state(1).base_mass == Approx(g.model.bodies[0].inertia.mass + 5));
+  // the added mass is the env's, not the model's: env 1 steps exactly as env 1 of a sim whose
+  // model is 5 kg heavier
+  sim::G1 heavy = g;
+  heavy.model.bodies[0].inertia.mass += 5.0;
+  sim::ReferenceSim h(heavy, {.num_envs = 2});
+  h.load_terrain(flat(), 1.0);
+  reset_all(h, heavy);
+  for (int t = 0; t < 25; ++t) h.step(targets);
+  CHECK(h.state(1).q == s.state(1).q);
+  CHECK(h.state(1).v == s.state(1).v);
+  CHECK_FALSE(h.state(0).q == s.state(0).q);
   // frictionless feet under a sideways push slide; μ = 1 ones stop
   sim::ReferenceSim f(g, {.num_envs = 2});
   f.load_terrain(flat(), 1.0);

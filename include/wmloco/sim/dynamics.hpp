@@ -93,6 +93,8 @@ inline void forward_kinematics(const Model& model, Data& data, const ConstVecRef
     data.body_velocity[ui] = vel;
     data.body_inertia[ui] = b.inertia.transformed(r, p);
   }
+  // mass added at the root's centre of mass leaves its rotational inertia about it unchanged
+  if (!data.body_inertia.empty()) data.body_inertia[0].mass = data.root_mass;
 }
 
 /// Velocity [m/s] (world) of a point `p` (world) fixed to body `body`, from the last kinematics.

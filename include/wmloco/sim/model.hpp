@@ -181,6 +181,7 @@ struct Data {
     const int nv = model.nv;
     q = model.q0;
     v = VecX<double>::Zero(nv);
+    root_mass = model.bodies.empty() ? 0.0 : model.bodies[0].inertia.mass;
     tau = VecX<double>::Zero(nv);
     qacc = VecX<double>::Zero(nv);
     body_rotation.assign(nb, Mat3d::Identity());
@@ -235,6 +236,9 @@ struct Data {
   VecX<double> q;                          ///< positions (nq)
   VecX<double> v;                          ///< velocities (nv)
   double time = 0;                         ///< simulated time [s]
+  /// The root body's mass this state steps with [kg]: the model's, set by `Data(model)`; a
+  /// per-episode randomisation (added base mass) changes it here and never in the `Model`.
+  double root_mass = 0;
   // inputs
   VecX<double> tau;                        ///< applied generalised forces (nv) [N·m or N]
   std::vector<Vec6> external_force;        ///< world-frame spatial force on each body

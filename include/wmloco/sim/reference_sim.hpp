@@ -3,9 +3,10 @@
 /// satisfying `env::RobotSim`. Envs run in parallel on a `core::ThreadPool`. An env owns only
 /// what it carries from one step to the next (`EnvState`: configuration, velocities, time, warm
 /// start, base mass); the stepper's scratch (`Data`: kinematics, Jacobian rows, the Delassus
-/// matrix, …, rewritten by every step) and the `Model` are kept once per worker thread, so one
-/// copy stays in cache however many envs there are. A step reads nothing of the scratch it did
-/// not write, so results are bit-identical for any thread count.
+/// matrix, …, rewritten by every step) is kept once per worker thread, so one copy stays in
+/// cache however many envs there are; the `Model` is one, shared and never written (an env's
+/// randomised base mass enters the step through `Data::root_mass`). A step reads nothing of the
+/// scratch it did not write, so results are bit-identical for any thread count.
 
 #include <algorithm>
 #include <cstdint>
@@ -67,9 +68,9 @@ class ReferenceSim : public env::SimReadback {
     for (const auto& a : model.actuators) joint_names_.push_back(
         model.bodies[static_cast<std::size_t>(a.body)].joint_name);
     for (const auto& b : model.bodies) body_names_.push_back(b.name);
+    model_ = model;
     base_mass_ = model.bodies[0].inertia.mass;
     const auto n = static_cast<std::size_t>(cfg.num_envs);
-    models_.assign(static_cast<std::size_t>(pool_->size()), model);
     for (int t = 0; t < pool_->size(); ++t) work_.emplace_back(model);
     const Data& fresh = work_[0];
     EnvState s{fresh.q, fresh.v, fresh.time, base_mass_, 0, fresh.warm_contacts,
@@ -89,7 +90,7 @@ class ReferenceSim : public env::SimReadback {
 
   Index num_envs() const { return cfg_.num_envs; }
   Index num_joints() const { return static_cast<Index>(joint_names_.size()); }
-  double physics_dt() const { return models_[0].dt; }
+  double physics_dt() const { return model_.dt; }
   int decimation() const { return cfg_.decimation; }
   std::span<const std::string> joint_names() const { return joint_names_; }
   std::span<const std::string> body_names() const { return body_names_; }
@@ -119,7 +120,7 @@ class ReferenceSim : public env::SimReadback {
       const Index e = envs[static_cast<std::size_t>(i)];
       WMLOCO_REQUIRE(e >= 0 && e < num_envs(), "ReferenceSim::reset: env ", e, " out of range");
       const auto ue = static_cast<std::size_t>(e);
-      const Model& m = models_[0];
+      const Model& m = model_;
       EnvState& st = states_[ue];
       st.q = m.q0;
       st.q.head<3>() = base_pose.col(i).head<3>();
@@ -224,7 +225,7 @@ class ReferenceSim : public env::SimReadback {
   std::vector<std::string> joint_names_, body_names_;
   double base_mass_ = 0;
   std::vector<EnvState> states_;
-  std::vector<Model> models_;  // one per thread: the base mass is set per env before its step
+  Model model_;
   std::vector<Data> work_;     // one per thread
   std::vector<double> friction_;
   std::vector<std::uint8_t> friction_set_;
@@ -253,7 +254,7 @@ class ReferenceSim : public env::SimReadback {
   Data& load(Index e, int thread) {
     const EnvState& st = states_[static_cast<std::size_t>(e)];
     const auto t = static_cast<std::size_t>(thread);
-    models_[t].bodies[0].inertia.mass = st.base_mass;
+    work_[t].root_mass = st.base_mass;
     copy_carried(st, work_[t]);
     return work_[t];
   }
@@ -263,7 +264,7 @@ class ReferenceSim : public env::SimReadback {
   void step_env(Index e, const ConstVecRef<double>& targets, int thread) {
     const auto ue = static_cast<std::size_t>(e);
     if (blown_[ue]) return;
-    const Model& m = models_[static_cast<std::size_t>(thread)];
+    const Model& m = model_;
     Data& d = load(e, thread);
     const double mu = friction_set_[ue] ? friction_[ue] : terrain_.friction();
     auto contact = contact_.col(e);
@@ -285,7 +286,7 @@ class ReferenceSim : public env::SimReadback {
   // copies one env's state into the read-back matrices (outside a step: through thread 0's
   // scratch)
   void publish(Index e) {
-    if (!blown_[static_cast<std::size_t>(e)]) publish(e, models_[0], load(e, 0));
+    if (!blown_[static_cast<std::size_t>(e)]) publish(e, model_, load(e, 0));
   }
   void publish(Index e, const Model& m, Data& d) {
     if (blown_[static_cast<std::size_t>(e)]) return;  // keep the last good read-back
