@@ -39,6 +39,15 @@ target_compile_definitions(wmloco INTERFACE
   $<BUILD_INTERFACE:WMLOCO_DATA_DIR="${PROJECT_SOURCE_DIR}">
   $<INSTALL_INTERFACE:WMLOCO_DATA_DIR="$<INSTALL_PREFIX>/${WMLOCO_DATA_DESTINATION}">)
 
+# MPI data parallelism (include/wmloco/dist/): an optional part of its own, never required by
+# wmloco::wmloco; without MPI everything else builds and its tests are not registered
+find_package(MPI COMPONENTS CXX QUIET)
+if(MPI_CXX_FOUND)
+  add_library(wmloco_mpi INTERFACE)
+  add_library(wmloco::mpi ALIAS wmloco_mpi)
+  target_link_libraries(wmloco_mpi INTERFACE wmloco MPI::MPI_CXX)
+endif()
+
 # the flags of our own targets (tests, examples, benchmarks); never exported
 add_library(wmloco_dev INTERFACE)
 target_link_libraries(wmloco_dev INTERFACE wmloco)

@@ -3,6 +3,9 @@
 # header that forgets one of its own includes fails to build.
 function(wmloco_add_header_checks target include_dir)
   file(GLOB_RECURSE headers CONFIGURE_DEPENDS RELATIVE ${include_dir} ${include_dir}/wmloco/*.hpp)
+  if(NOT TARGET wmloco::mpi)  # the MPI part's headers need <mpi.h>
+    list(FILTER headers EXCLUDE REGEX "^wmloco/dist/")
+  endif()
   set(sources "")
   foreach(header ${headers})
     string(MAKE_C_IDENTIFIER ${header} stem)
@@ -17,6 +20,6 @@ function(wmloco_add_header_checks target include_dir)
     list(APPEND sources ${source})
   endforeach()
   add_library(${target} OBJECT EXCLUDE_FROM_ALL ${sources})
-  target_link_libraries(${target} PRIVATE wmloco_dev)
+  target_link_libraries(${target} PRIVATE wmloco_dev $<TARGET_NAME_IF_EXISTS:wmloco::mpi>)
   target_compile_options(${target} PRIVATE -O0)
 endfunction()

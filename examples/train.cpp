@@ -8,6 +8,10 @@
 //         [--iterations K] [--seed S] [--run-dir DIR] [--time-budget SECONDS]
 //         [--backend reference|mujoco] [--config FILE] [--set key=value ...] [--resume]
 //         [--init-from DIR|NAME] [--no-eval] [--smoke]
+//
+// Data parallel under MPI (when built with it): `mpirun -np K train …` runs one training on K
+// processes, each stepping env.num_envs / K envs; rank 0 writes the run directory and evaluates
+// (docs/distributed.md).
 #include <atomic>
 #include <csignal>
 #include <filesystem>
@@ -17,6 +21,9 @@
 
 #include "common/run_dir.hpp"
 #include "common/setup.hpp"
+#if WMLOCO_HAVE_MPI
+#include <wmloco/dist/mpi.hpp>
+#endif
 
 using namespace wmloco;
 
@@ -59,31 +66,44 @@ const std::vector<examples::Curve> curves = {
 // one code path for every simulator: the run directory, training, the Easy-tier evaluation
 template <class Sim>
 int train_and_evaluate(const examples::RunConfig& c, const train::Settings& s, bool smoke,
-                       bool resume, bool evaluate) {
+                       bool resume, bool evaluate, const core::Communicator& comm) {
   const std::string dir = c.train.run_dir;
-  examples::open_run_dir(dir, resume, s);
+  const bool lead = comm.rank() == 0;  // the rank that writes the run directory and reports
+  if (lead) examples::open_run_dir(dir, resume, s);
+  comm.barrier();
 
   // GEMMs outside the agent on one thread: OpenMP workers would compete with the env's pool;
   // the runner gives the agent's own GEMMs train.gemm_threads (0: as many as the env)
   Eigen::setNbThreads(1);
   train::Config tc = c.train;
   if (tc.gemm_threads == 0) tc.gemm_threads = c.env.threads;
-  examples::Rig<Sim> rig(c, c.env);
-  train::Runner runner(tc, c.agent, rig.task, examples::load_motion(c));
-  if (resume) {
+  // this rank's envs: env.num_envs / K of them, their random streams this rank's own
+  env::Config shard = c.env;
+  shard.num_envs /= comm.size();
+  if (!comm.single()) shard.seed = core::mix64(c.env.seed ^ core::mix64(std::uint64_t(comm.rank())));
+  examples::Rig<Sim> rig(c, shard);
+  train::Runner runner(tc, c.agent, rig.task, examples::load_motion(c), comm);
+  if (resume && lead) {
     examples::resume_run(runner, dir);
+  } else if (resume) {
+    runner.load(dir + "/checkpoint");
   } else if (!c.init_from.empty()) {
     agent::warm_start(examples::source_model(c.init_from), runner.model());
-    std::cout << "initialised from " << c.init_from
-              << ": the policy starts as its source's, the new pathways' inputs at zero weight\n";
+    if (lead)
+      std::cout << "initialised from " << c.init_from
+                << ": the policy starts as its source's, the new pathways' inputs at zero weight\n";
   }
   std::signal(SIGINT, on_sigint);
   const bool tty = isatty(STDOUT_FILENO);
-  std::ofstream csv(dir + "/log.csv", resume ? std::ios::app : std::ios::trunc);
+  std::ofstream csv;
+  if (lead) csv.open(dir + "/log.csv", resume ? std::ios::app : std::ios::trunc);
   std::vector<train::IterationLog> logs;
-  std::cout << "wmloco train: " << agent::name_of(c.agent.method) << " on '" << c.terrain << "' ("
-            << c.backend << "), " << c.env.num_envs << " envs, " << c.env.threads << " threads, "
-            << c.train.iterations << " iterations, run directory " << dir << "\n";
+  if (lead)
+    std::cout << "wmloco train: " << agent::name_of(c.agent.method) << " on '" << c.terrain
+              << "' (" << c.backend << "), " << c.env.num_envs << " envs"
+              << (comm.single() ? "" : " on " + std::to_string(comm.size()) + " ranks") << ", "
+              << c.env.threads << " threads" << (comm.single() ? "" : " each") << ", "
+              << c.train.iterations << " iterations, run directory " << dir << "\n";
   runner.run(
       [&](const train::IterationLog& l) {
         if (logs.empty() && !resume) csv << train::csv_header(l.term_names);
@@ -103,6 +123,7 @@ int train_and_evaluate(const examples::RunConfig& c, const train::Settings& s, b
         std::fflush(stdout);
       },
       &g_stop);
+  if (!lead) return 0;  // the other ranks' work ends with training
   examples::write_curves(dir, logs, curves, false);
   if (g_stop) std::cout << "interrupted: checkpoint written\n";
 
@@ -151,7 +172,7 @@ int train_and_evaluate(const examples::RunConfig& c, const train::Settings& s, b
   return 0;
 }
 
-int run(int argc, char** argv) {
+int run(int argc, char** argv, const core::Communicator& comm) {
   auto c = examples::default_config();
   auto s = examples::make_settings(c);
   // a resumed run continues with its own configuration (backend included) unless overridden
@@ -175,14 +196,33 @@ int run(int argc, char** argv) {
              resume = examples::has(switches, "--resume");
   if (smoke) {  // seconds, not minutes: tiny everything, a temporary run directory per backend
     examples::apply_smoke_sizes(s);
-    c.train.run_dir = examples::fresh_smoke_dir("train_" + c.backend + "_" + c.terrain);
+    c.train.run_dir =
+        examples::fresh_smoke_dir("train_" + c.backend + "_" + c.terrain, comm.rank() == 0);
   }
+  WMLOCO_REQUIRE(c.env.num_envs % comm.size() == 0, "env.num_envs = ", c.env.num_envs,
+                 " does not divide into the ", comm.size(), " ranks of this run (mpirun -np ",
+                 comm.size(), "): choose a multiple of ", comm.size());
   examples::resolve_terrain(c);
   return examples::with_backend(c, [&]<class Sim>(std::type_identity<Sim>) {
-    return train_and_evaluate<Sim>(c, s, smoke, resume, !examples::has(switches, "--no-eval"));
+    return train_and_evaluate<Sim>(c, s, smoke, resume, !examples::has(switches, "--no-eval"),
+                                   comm);
   });
 }
 
 }  // namespace
 
-int main(int argc, char** argv) { return examples::guarded_main("train", argc, argv, run); }
+int main(int argc, char** argv) {
+#if WMLOCO_HAVE_MPI
+  if (dist::launched_by_mpi()) {
+    const dist::MpiCommunicator world(argc, argv);
+    try {
+      return run(argc, argv, world);
+    } catch (const std::exception& e) {
+      world.abort_after("train", e);  // every rank stops; the last checkpoint stays as it was
+    }
+  }
+#endif
+  return examples::guarded_main("train", argc, argv, [](int n, char** v) {
+    return run(n, v, core::single_process());
+  });
+}

@@ -27,6 +27,28 @@ foreach(dir ${module_dirs})
     PROPERTIES LABELS "unit;${module}")
 endforeach()
 
+# data parallelism under MPI (tests/dist/): registered only when MPI is found; two ranks on
+# this machine, as root too (CI), more ranks than cores allowed
+if(TARGET wmloco::mpi)
+  add_executable(wmloco_mpi_training dist/mpi_training.cpp)
+  target_link_libraries(wmloco_mpi_training PRIVATE wmloco_dev wmloco::mpi)
+  set(mpi_environment OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1)
+  foreach(mode parity resume)
+    add_test(NAME dist.mpi_${mode}
+      COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe ${MPIEXEC_PREFLAGS}
+              $<TARGET_FILE:wmloco_mpi_training> ${MPIEXEC_POSTFLAGS} ${mode})
+    set_tests_properties(dist.mpi_${mode} PROPERTIES LABELS "dist" TIMEOUT 300
+      ENVIRONMENT "${mpi_environment}")
+  endforeach()
+  if(WMLOCO_BUILD_EXAMPLES)  # the train program under mpirun: resume, bad input
+    add_test(NAME dist.train_mpi
+      COMMAND bash ${PROJECT_SOURCE_DIR}/tests/dist/train_mpi.sh $<TARGET_FILE:train>
+              ${MPIEXEC_EXECUTABLE})
+    set_tests_properties(dist.train_mpi PROPERTIES LABELS "dist" TIMEOUT 600
+      ENVIRONMENT "${mpi_environment}" PASS_REGULAR_EXPRESSION "train under mpirun: all ok")
+  endif()
+endif()
+
 # fuzz targets (tests/fuzz/*_fuzz.cpp): every one replays its committed corpus under CTest with
 # any compiler ("fuzz.<target>.corpus"); with -DWMLOCO_FUZZ=ON (clang) each is also a libFuzzer
 # binary, wmloco_fuzz_<target>, built with ASan + UBSan (scripts/fuzz.sh runs them)

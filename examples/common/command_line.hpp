@@ -200,10 +200,11 @@ inline void check_pretrained(const PolicySource& src, const std::string& terrain
               << ", runs on backend = " << backend << " (sim-to-sim, no retraining)\n";
 }
 
-/// A fresh (emptied) temporary directory for the --smoke run `name`.
-inline std::string fresh_smoke_dir(const std::string& name) {
+/// A fresh (emptied) temporary directory for the --smoke run `name`; `empty` false names it only
+/// (the ranks of a data-parallel run beside the one that empties it).
+inline std::string fresh_smoke_dir(const std::string& name, bool empty = true) {
   const auto dir = std::filesystem::temp_directory_path() / ("wmloco_" + name + "_smoke");
-  std::filesystem::remove_all(dir);
+  if (empty) std::filesystem::remove_all(dir);
   return dir.string();
 }
 

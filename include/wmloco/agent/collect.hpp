@@ -8,6 +8,7 @@
 #include <vector>
 
 #include <wmloco/agent/agent.hpp>
+#include <wmloco/core/communicator.hpp>
 #include <wmloco/ppo.hpp>
 
 namespace wmloco::agent {
@@ -84,7 +85,29 @@ struct Trainer {
   // agent.normalize_rewards only (else empty)
   MatX<S> discounted_return;         ///< [1 × N] running discounted return of each env
   nn::Normalizer<S> return_stats{0};  ///< its running variance (the reward scale)
+  // data parallelism: this process's envs of the run's and the collectives over its ranks. The
+  // envs of every rank draw from `rng` at their global indices (`draw_shard`), so `rng` stays
+  // the same on every rank and the minibatch shuffles it draws are shared.
+  const core::Communicator* comm = &core::single_process();
+  core::Shard shard;  ///< make_trainer: the one-process shard (all envs)
 };
+
+/// Draws this rank's columns of a [rows × all envs] block that one process would draw from
+/// `rng` at once, column by column, with `per_column` 32-bit outputs per column: the other
+/// ranks' columns are skipped, so env e's draws depend on its global index only.
+template <class Draw>
+void draw_shard(core::Rng& rng, const core::Shard& shard, std::uint64_t per_column, Draw&& draw) {
+  rng.skip(per_column * static_cast<std::uint64_t>(shard.first));
+  draw();
+  rng.skip(per_column * static_cast<std::uint64_t>(shard.total - shard.first - shard.count));
+}
+
+/// The 32-bit outputs of one column of the world model's noise (rssm::draw_noise).
+template <Scalar S>
+std::uint64_t noise_outputs(const rssm::Config& c) {
+  const std::uint64_t per_value = c.latent == rssm::Latent::gaussian ? 4 : (sizeof(S) <= 4 ? 1 : 2);
+  return per_value * static_cast<std::uint64_t>(c.noise_size());
+}
 
 template <Scalar S>
 Trainer<S> make_trainer(const Model<S>& m, Index envs) {
@@ -105,6 +128,7 @@ Trainer<S> make_trainer(const Model<S>& m, Index envs) {
   tr.reward.resize(envs);
   tr.style.resize(envs);
   tr.ended.reserve(static_cast<std::size_t>(envs));
+  tr.shard = {0, envs, envs};
   if (m.cfg.normalize_rewards) {
     tr.discounted_return = MatX<S>::Zero(1, envs);
     tr.return_stats = nn::Normalizer<S>(1);
@@ -121,7 +145,7 @@ void act(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, Index t, const ObservationV
   auto& st = r.storage;
   const auto& c = m.cfg;
   const Index n = st.envs;
-  if (c.normalize_proprio) m.proprio_normalizer.update(obs.proprio);
+  if (c.normalize_proprio) m.proprio_normalizer.update(obs.proprio, *tr.comm);
   if (t == 0 && c.has_world_model()) {
     // the state before step 0, with this step's resets applied as the unroll will apply them
     r.initial_deter = tr.actor.world_model.deter;
@@ -141,7 +165,8 @@ void act(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, Index t, const ObservationV
   if (tr.actor.wm_pending.size() > 0) block(g_wm_start) = tr.actor.wm_pending;
   // the noise is drawn on the world-model steps only (every step for interval 1)
   if (world_model_step(m, tr.actor))
-    rssm::draw_noise(c.world_model, block(g_wm_noise), tr.rng);
+    draw_shard(tr.rng, tr.shard, noise_outputs<S>(c.world_model),
+               [&] { rssm::draw_noise(c.world_model, block(g_wm_noise), tr.rng); });
   else if (c.has_world_model())
     block(g_wm_noise).setZero();
   auto mean = st.block(st.action_mean, t, n);
@@ -149,7 +174,8 @@ void act(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, Index t, const ObservationV
   block(g_prev_action) = world_model_action(m, tr.actor);  // after the history took a_{t−1}
   st.values.row(t) = tr.value;
   auto a = st.action_block(t);
-  nn::sample(m.arena, m.action_dist, mean, a, tr.rng);
+  draw_shard(tr.rng, tr.shard, 4 * static_cast<std::uint64_t>(c.inputs.action),
+             [&] { nn::sample(m.arena, m.action_dist, mean, a, tr.rng); });
   const auto log_std = m.arena.value(m.action_dist.log_std);
   st.block(st.action_std, t, n) = log_std.array().exp().matrix().replicate(1, n);
   nn::log_prob(m.arena, m.action_dist, mean, a, tr.log_prob);
@@ -184,7 +210,7 @@ void record(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, Index t, ConstMatArg<S> 
     // Gymnasium's NormalizeReward: r / σ(discounted return), the return restarting per episode
     const S gamma = static_cast<S>(m.cfg.ppo.gamma), clip = static_cast<S>(m.cfg.reward_clip);
     tr.discounted_return = tr.discounted_return * gamma + total;
-    tr.return_stats.update(tr.discounted_return);
+    tr.return_stats.update(tr.discounted_return, *tr.comm);
     const S scale = S(1) / std::sqrt(tr.return_stats.var(0) + S(1e-8));
     st.rewards.row(t) = (total * scale).cwiseMax(-clip).cwiseMin(clip);
   } else {
@@ -217,14 +243,18 @@ void compute_returns(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, const Observati
   if (m.cfg.has_world_model()) {
     noise = MatX<S>::Zero(m.cfg.world_model.noise_size(), n);
     core::Rng value_rng = tr.rng.split(0x7A1E);
-    rssm::draw_noise(m.cfg.world_model, noise, value_rng);
+    draw_shard(value_rng, tr.shard, noise_outputs<S>(m.cfg.world_model),
+               [&] { rssm::draw_noise(m.cfg.world_model, noise, value_rng); });
   }
   policy_step(m, peek, next, noise, false, mean, last, tr.act_ws);
   const S gamma = static_cast<S>(m.cfg.ppo.gamma), lam = static_cast<S>(m.cfg.ppo.lam);
   ppo::bootstrap_time_outs(gamma, st.rewards, st.values, st.time_outs);
   const auto& p = m.cfg.ppo;
-  ppo::compute_gae(gamma, lam, p.normalize_advantages && !p.normalize_advantage_per_mini_batch,
-                   st.rewards, st.dones, st.values, last, st.returns, st.advantages);
+  ppo::compute_gae(gamma, lam, false, st.rewards, st.dones, st.values, last, st.returns,
+                   st.advantages);
+  // over every rank's advantages (what compute_gae's own normalisation does in one process)
+  if (p.normalize_advantages && !p.normalize_advantage_per_mini_batch)
+    ppo::normalize(MatRef<S>(st.advantages), *tr.comm);  // (the Ref keeps compute_gae's sum order)
 }
 
 }  // namespace wmloco::agent

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <span>
 #include <sstream>
 #include <vector>
 
@@ -61,6 +62,21 @@ std::vector<std::vector<Index>> minibatch_columns(bool recurrent, Index steps, I
     return out;
   }
   return ppo::sample_minibatches(steps * envs, mini_batches, rng);
+}
+
+/// This rank's part of a minibatch of the run's storage columns (column t·total + e is step t
+/// of global env e): its own columns, renumbered to its storage (t·count + e − first), and
+/// their positions in the minibatch, in the order one process holding every env sees them.
+inline void local_part(const std::vector<Index>& global, const core::Shard& shard,
+                       std::vector<Index>& columns, std::vector<Index>& positions) {
+  columns.clear();
+  positions.clear();
+  for (std::size_t i = 0; i < global.size(); ++i) {
+    const Index t = global[i] / shard.total, e = global[i] % shard.total - shard.first;
+    if (e < 0 || e >= shard.count) continue;
+    columns.push_back(t * shard.count + e);
+    positions.push_back(Index(i));
+  }
 }
 
 /// The minibatch of a rollout's `columns` as the training forward reads it (`minibatch_columns`
@@ -127,18 +143,27 @@ UpdateStats update(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, const amp::Motion
   namespace ad = autodiff;
   const auto& c = m.cfg;
   const auto& st = r.storage;
-  const Index T = st.steps, N = st.envs;
+  const Index T = st.steps;
   WMLOCO_REQUIRE(!c.use_amp || expert != nullptr, "agent update: AMP is on but no motion library");
   UpdateStats s;
   Batch<S> b;
-  MatX<S> old_log_prob, advantages, returns, old_values, old_mean, old_std, amp_policy, amp_expert;
+  MatX<S> old_log_prob, advantages, returns, old_values, old_mean, old_std, amp_policy, amp_expert,
+      amp_expert_all;
+  std::vector<Index> columns, positions;
+  const core::Communicator& comm = *tr.comm;
   Index count = 0;
   auto& t = tr.tape;
   for (Index epoch = 0; epoch < c.ppo.learning_epochs; ++epoch) {
     const bool recurrent = c.has_world_model();
-    const auto batches = detail::minibatch_columns(recurrent, T, N, c.ppo.mini_batches, tr.rng);
+    // the shuffle of every rank's envs together: tr.rng is the same on every rank
+    const auto batches =
+        detail::minibatch_columns(recurrent, T, tr.shard.total, c.ppo.mini_batches, tr.rng);
     for (std::size_t k = 0; k < batches.size(); ++k) {
-      const auto& columns = batches[k];
+      // with K ranks each computes the mean losses of its part of the minibatch; the gradients
+      // weighted by the part's share and summed over the ranks are those of the whole minibatch
+      detail::local_part(batches[k], tr.shard, columns, positions);
+      const double share = double(columns.size()) / double(batches[k].size());
+      const bool mine = !columns.empty();
       detail::gather_batch(r, columns, recurrent, b);
       detail::gather(st.action_mean, columns, old_mean);
       detail::gather(st.action_std, columns, old_std);
@@ -147,76 +172,107 @@ UpdateStats update(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, const amp::Motion
       detail::gather_scalars(st.returns, columns, returns);
       detail::gather_scalars(st.values, columns, old_values);
       if (c.ppo.normalize_advantages && c.ppo.normalize_advantage_per_mini_batch)
-        ppo::normalize(advantages);
-      t.clear();
-      const auto f = forward(m, t, b);
-      const auto log_prob = nn::log_prob(t, m.arena, m.action_dist, f.mean, t.view(b.actions));
-      const auto entropy = nn::entropy(t, m.arena, m.action_dist);
-      const auto terms = ppo::ppo_loss(c.ppo, t, log_prob, f.value, entropy,
-                                       ppo::LossTargets<S>{t.view(old_log_prob), t.view(advantages),
-                                                           t.view(returns), t.view(old_values)});
-      auto total = terms.total;
-      if (c.has_world_model())
-        total = ad::add(t, total, ad::scale(t, f.world_model_loss, S(c.world_model_coef)));
+        ppo::normalize(advantages, comm);
       const std::int64_t it = tr.iteration;
-      detail::require_finite(t.scalar(terms.surrogate), "PPO surrogate loss", it, epoch, Index(k));
-      detail::require_finite(t.scalar(terms.value), "PPO value loss", it, epoch, Index(k));
-      if (c.has_world_model()) {
-        detail::require_finite(t.scalar(f.world_model.proprio), "world-model proprio loss", it,
-                               epoch, Index(k));
-        detail::require_finite(t.scalar(f.world_model.depth), "world-model depth loss", it, epoch,
-                               Index(k));
-        detail::require_finite(t.scalar(f.world_model.reward), "world-model reward loss", it, epoch,
-                               Index(k));
-        detail::require_finite(t.scalar(f.world_model.kl), "world-model KL", it, epoch, Index(k));
-      }
-      // KL of the new policy to the collection policy, for the adaptive learning rate
-      const MatX<S> new_mean = t.value(f.mean);
-      const MatX<S> new_std =
-          m.arena.value(m.action_dist.log_std).array().exp().matrix().replicate(1, new_mean.cols());
-      const double kl = ppo::mean_gaussian_kl(old_mean, old_std, new_mean, new_std);
-      tr.adam.lr = ppo::adapt_learning_rate(c.ppo, tr.adam.lr, kl);
+      double local_kl = 0;
       m.arena.zero_grad();
-      t.backward(total);
+      if (mine) {
+        t.clear();
+        const auto f = forward(m, t, b);
+        const auto log_prob = nn::log_prob(t, m.arena, m.action_dist, f.mean, t.view(b.actions));
+        const auto entropy = nn::entropy(t, m.arena, m.action_dist);
+        const auto terms = ppo::ppo_loss(
+            c.ppo, t, log_prob, f.value, entropy,
+            ppo::LossTargets<S>{t.view(old_log_prob), t.view(advantages), t.view(returns),
+                                t.view(old_values)});
+        auto total = terms.total;
+        if (c.has_world_model())
+          total = ad::add(t, total, ad::scale(t, f.world_model_loss, S(c.world_model_coef)));
+        detail::require_finite(t.scalar(terms.surrogate), "PPO surrogate loss", it, epoch,
+                               Index(k));
+        detail::require_finite(t.scalar(terms.value), "PPO value loss", it, epoch, Index(k));
+        if (c.has_world_model()) {
+          detail::require_finite(t.scalar(f.world_model.proprio), "world-model proprio loss", it,
+                                 epoch, Index(k));
+          detail::require_finite(t.scalar(f.world_model.depth), "world-model depth loss", it,
+                                 epoch, Index(k));
+          detail::require_finite(t.scalar(f.world_model.reward), "world-model reward loss", it,
+                                 epoch, Index(k));
+          detail::require_finite(t.scalar(f.world_model.kl), "world-model KL", it, epoch,
+                                 Index(k));
+        }
+        // KL of the new policy to the collection policy, for the adaptive learning rate
+        const MatX<S> new_mean = t.value(f.mean);
+        const MatX<S> new_std = m.arena.value(m.action_dist.log_std)
+                                    .array()
+                                    .exp()
+                                    .matrix()
+                                    .replicate(1, new_mean.cols());
+        local_kl = ppo::mean_gaussian_kl(old_mean, old_std, new_mean, new_std);
+        t.backward(total);
+        s.surrogate += share * t.scalar(terms.surrogate);
+        s.value += share * t.scalar(terms.value);
+        s.entropy += share * t.scalar(terms.entropy);
+        if (c.has_world_model()) {
+          s.wm_total += share * t.scalar(f.world_model.total);
+          s.wm_proprio += share * t.scalar(f.world_model.proprio);
+          s.wm_depth += share * t.scalar(f.world_model.depth);
+          s.wm_reward += share * t.scalar(f.world_model.reward);
+          s.wm_kl += share * t.scalar(f.world_model.kl);
+        }
+      }
+      // the one allreduce of the minibatch: every rank then clips and steps the same gradient
+      m.arena.grads() *= static_cast<S>(share);
+      comm.allreduce_sum(m.arena.grads());
+      const double kl = comm.sum(share * local_kl);
+      tr.adam.lr = ppo::adapt_learning_rate(c.ppo, tr.adam.lr, kl);
       const double norm = nn::clip_grad_norm(m.arena, static_cast<S>(c.ppo.max_grad_norm));
       detail::require_finite_gradients(m.arena, norm, it, epoch, Index(k));
       nn::adam_step(tr.adam, tr.adam_state, m.arena);
-      s.surrogate += t.scalar(terms.surrogate);
-      s.value += t.scalar(terms.value);
-      s.entropy += t.scalar(terms.entropy);
       s.kl += kl;
       s.grad_norm += norm;
-      if (c.has_world_model()) {
-        s.wm_total += t.scalar(f.world_model.total);
-        s.wm_proprio += t.scalar(f.world_model.proprio);
-        s.wm_depth += t.scalar(f.world_model.depth);
-        s.wm_reward += t.scalar(f.world_model.reward);
-        s.wm_kl += t.scalar(f.world_model.kl);
-      }
       if (c.use_amp) {
-        // the discriminator on this minibatch's transitions against as many expert pairs
+        // the discriminator on this minibatch's transitions against as many expert pairs (every
+        // rank draws the whole minibatch's and keeps those at its columns' positions)
         detail::gather(st.observations[g_amp_transition], columns, amp_policy);
-        amp_expert.resize(amp_policy.rows(), amp_policy.cols());
-        amp::sample_pairs(*expert, control_dt, amp_expert, tr.rng);
+        amp_expert_all.resize(amp_policy.rows(), static_cast<Index>(batches[k].size()));
+        amp::sample_pairs(*expert, control_dt, amp_expert_all, tr.rng);
+        detail::gather(amp_expert_all, positions, amp_expert);
         auto& d = m.discriminator;
-        d.normalizer.update(amp_expert.topRows(c.amp.state));
-        d.normalizer.update(amp_policy.topRows(c.amp.state));
-        t.clear();
-        const auto l = amp::discriminator_loss(t, m.amp_arena, d,
-                                               t.constant(amp::normalize_pairs(d, amp_expert)),
-                                               t.constant(amp::normalize_pairs(d, amp_policy)));
-        detail::require_finite(t.scalar(l.total), "AMP discriminator loss", it, epoch, Index(k));
+        d.normalizer.update(amp_expert_all.topRows(c.amp.state));
+        d.normalizer.update(amp_policy.topRows(c.amp.state), comm);
         m.amp_arena.zero_grad();
-        t.backward(l.total);
+        if (mine) {
+          t.clear();
+          const auto l = amp::discriminator_loss(t, m.amp_arena, d,
+                                                 t.constant(amp::normalize_pairs(d, amp_expert)),
+                                                 t.constant(amp::normalize_pairs(d, amp_policy)));
+          detail::require_finite(t.scalar(l.total), "AMP discriminator loss", it, epoch,
+                                 Index(k));
+          t.backward(l.total);
+          s.amp_total += share * t.scalar(l.total);
+          s.amp_expert += share * t.scalar(l.expert);
+          s.amp_policy += share * t.scalar(l.policy);
+          if (l.gradient_penalty.valid())
+            s.amp_gradient_penalty += share * t.scalar(l.gradient_penalty);
+        }
+        m.amp_arena.grads() *= static_cast<S>(share);
+        comm.allreduce_sum(m.amp_arena.grads());
         nn::adam_step(tr.amp_adam, tr.amp_adam_state, m.amp_arena);
-        s.amp_total += t.scalar(l.total);
-        s.amp_expert += t.scalar(l.expert);
-        s.amp_policy += t.scalar(l.policy);
-        if (l.gradient_penalty.valid()) s.amp_gradient_penalty += t.scalar(l.gradient_penalty);
       }
       ++count;
     }
   }
+  // the losses: each rank summed its parts' shares
+  double losses[] = {s.surrogate, s.value,      s.entropy,   s.wm_total,   s.wm_proprio,
+                     s.wm_depth,  s.wm_reward,  s.wm_kl,     s.amp_total,  s.amp_expert,
+                     s.amp_policy, s.amp_gradient_penalty};
+  comm.allreduce_sum(std::span<double>(losses));
+  std::size_t i = 0;
+  for (double* v : {&s.surrogate, &s.value, &s.entropy, &s.wm_total, &s.wm_proprio, &s.wm_depth,
+                    &s.wm_reward, &s.wm_kl, &s.amp_total, &s.amp_expert, &s.amp_policy,
+                    &s.amp_gradient_penalty})
+    *v = losses[i++];
   const double inv = 1.0 / double(count);
   for (double* v : {&s.surrogate, &s.value, &s.entropy, &s.kl, &s.grad_norm, &s.wm_total,
                     &s.wm_proprio, &s.wm_depth, &s.wm_reward, &s.wm_kl, &s.amp_total, &s.amp_expert,

@@ -72,6 +72,23 @@ class Rng {
     return c;
   }
 
+  /// Advances past `outputs` 32-bit outputs as if they were drawn (a counter-based stream jumps
+  /// there directly). Every `normal` uses 4 outputs, `uniform<float>` 1 and `uniform<double>` 2,
+  /// so a rank of a data-parallel run skips the draws of the other ranks' envs.
+  void skip(std::uint64_t outputs) {
+    if (outputs == 0) return;
+    // position of the next output: block `counter` (used == 4), else block counter − 1
+    const std::uint64_t next =
+        state_.used == 4 ? state_.counter * 4 : (state_.counter - 1) * 4 + state_.used;
+    const std::uint64_t target = next + outputs;
+    state_.counter = target / 4;
+    state_.used = 4;
+    if (target % 4 != 0) {
+      refill();
+      state_.used = static_cast<std::uint32_t>(target % 4);
+    }
+  }
+
   std::uint32_t next_u32() {
     if (state_.used == 4) refill();
     return state_.block[state_.used++];

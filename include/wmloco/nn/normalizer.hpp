@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include <wmloco/core/check.hpp>
+#include <wmloco/core/communicator.hpp>
 #include <wmloco/core/eigen.hpp>
 
 namespace wmloco::nn {
@@ -25,15 +26,23 @@ struct Normalizer {
 
   Index dim() const { return mean.size(); }
 
-  /// Merges a batch [dim × B] into the running statistics.
-  void update(ConstMatRef<S> x) {
+  /// Merges a batch [dim × B] into the running statistics; with K ranks, the batch is every
+  /// rank's columns together (each rank passes its own; all end with the same statistics).
+  void update(ConstMatRef<S> x, const core::Communicator& comm = core::single_process()) {
     WMLOCO_CHECK_SIZE(x.rows(), dim(), "normaliser update: feature rows");
-    const Index b = x.cols();
+    const Index d = dim();
+    VecX<S> sums(d + 1);  // the feature sums and the column count, reduced together
+    sums.head(d) = x.rowwise().sum();
+    sums(d) = static_cast<S>(x.cols());
+    comm.allreduce_sum(sums);
+    const Index b = static_cast<Index>(sums(d));
     if (b == 0) return;
     count += static_cast<double>(b);
     const S rate = static_cast<S>(static_cast<double>(b) / count);
-    const VecX<S> batch_mean = x.rowwise().mean();
-    const VecX<S> batch_var = (x.colwise() - batch_mean).array().square().rowwise().mean();
+    const VecX<S> batch_mean = sums.head(d) / static_cast<S>(b);
+    VecX<S> batch_var = (x.colwise() - batch_mean).array().square().rowwise().sum();
+    comm.allreduce_sum(batch_var);
+    batch_var /= static_cast<S>(b);
     const VecX<S> delta = batch_mean - mean;
     mean += rate * delta;
     var.array() +=

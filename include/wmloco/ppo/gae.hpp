@@ -3,9 +3,11 @@
 /// rsl_rl's time-out bootstrapping and advantage normalisation.
 
 #include <cmath>
+#include <span>
 #include <type_traits>
 
 #include <wmloco/core/check.hpp>
+#include <wmloco/core/communicator.hpp>
 #include <wmloco/core/eigen.hpp>
 
 namespace wmloco::ppo {
@@ -22,13 +24,17 @@ void bootstrap_time_outs(S gamma, MatArg<S> rewards, ConstMatArg<S> values,
   rewards.array() += gamma * values.array() * time_outs.array();
 }
 
-/// x ← (x − mean) / (std + 1e-8) over all its elements, std the unbiased estimate (torch.std).
+/// x ← (x − mean) / (std + 1e-8) over all its elements, std the unbiased estimate (torch.std);
+/// with K ranks, mean and std are those of every rank's elements together.
 template <class M>
-void normalize(M&& x) {
-  const double count = static_cast<double>(x.size());
-  const double mean = x.template cast<double>().mean();
-  const double var =
-      count > 1 ? (x.template cast<double>().array() - mean).square().sum() / (count - 1) : 0.0;
+void normalize(M&& x, const core::Communicator& comm = core::single_process()) {
+  double moments[2] = {x.template cast<double>().sum(), static_cast<double>(x.size())};
+  comm.allreduce_sum(std::span<double>(moments));
+  const double count = moments[1];
+  const double mean = moments[0] / count;
+  double squares = (x.template cast<double>().array() - mean).square().sum();
+  comm.allreduce_sum(std::span<double>(&squares, 1));
+  const double var = count > 1 ? squares / (count - 1) : 0.0;
   using S = typename std::decay_t<M>::Scalar;
   x.array() = (x.array() - static_cast<S>(mean)) / static_cast<S>(std::sqrt(var) + 1e-8);
 }

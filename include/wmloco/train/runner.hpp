@@ -2,7 +2,15 @@
 /// \file The training runner: collect T steps from any `env::Env` with the agent, compute
 /// returns, run the joint update (PPO + world model + AMP), log, checkpoint — the same code for
 /// WM-LOCO and the PPO baseline, so the comparison is matched by construction.
+///
+/// Data parallel over K ranks (a `core::Communicator`, e.g. dist::MpiCommunicator): each rank
+/// steps its own env of N/K envs (global envs [rank·N/K, (rank+1)·N/K)); the update reduces
+/// the gradients, statistics and logs over the ranks, so every rank holds the same weights —
+/// checked after every iteration by comparing their hashes. Rank 0 writes the checkpoint (the
+/// per-env agent state gathered from every rank, so its layout is a one-process run's); each
+/// rank writes its env state into the checkpoint's `rank<r>/`.
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <deque>
@@ -10,11 +18,15 @@
 #include <fstream>
 #include <functional>
 #include <iostream>
+#include <span>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include <wmloco/agent.hpp>
+#include <wmloco/core/checksum.hpp>
+#include <wmloco/core/communicator.hpp>
 #include <wmloco/core/state_file.hpp>
 #include <wmloco/env/interface.hpp>
 #include <wmloco/train/log.hpp>
@@ -84,14 +96,18 @@ class Runner {
   using S = typename E::Scalar;
 
   /// \param expert the AMP motion library (ignored when the agent's AMP is off)
-  Runner(const Config& cfg, const agent::Config& agent_cfg, E& env, amp::MotionLibrary expert)
-      : cfg_(cfg), env_(env), expert_(std::move(expert)) {
+  /// \param comm the ranks of a data-parallel run, each with its own `env` of as many envs
+  Runner(const Config& cfg, const agent::Config& agent_cfg, E& env, amp::MotionLibrary expert,
+         const core::Communicator& comm = core::single_process())
+      : cfg_(cfg), env_(env), expert_(std::move(expert)), comm_(comm) {
     validate(cfg);
     auto a = agent_cfg;
     a.inputs = agent_inputs(env.spec(), agent_cfg.inputs);
     model_ = agent::make_model<S>(a);
     trainer_ = agent::make_trainer(model_, env.num_envs());
     rollout_ = agent::make_rollout(model_, env.num_envs());
+    trainer_.comm = &comm_;
+    trainer_.shard = core::Shard::of(env.num_envs(), comm_.rank(), comm_.size());
     obs_ = env::Observations<S>::zeros(env.spec(), env.num_envs());
     actions_ = MatX<S>::Zero(env.spec().action, env.num_envs());
     episode_return_ = RowVecX<S>::Zero(env.num_envs());
@@ -104,21 +120,49 @@ class Runner {
   /// The AMP prior's motion library.
   const amp::MotionLibrary& expert() const { return expert_; }
   std::int64_t iteration() const { return trainer_.iteration; }
+  /// Env steps of one iteration, over every rank.
   std::int64_t steps_per_iteration() const {
-    return model_.cfg.ppo.steps_per_env * env_.num_envs();
+    return model_.cfg.ppo.steps_per_env * trainer_.shard.total;
   }
+  const core::Communicator& communicator() const { return comm_; }
 
   /// Saves the agent and trainer (and the env, when it is checkpointable) into `dir`, as one
   /// unit: the checkpoint it replaces stays beside it as "<dir>.prev" (core::replace_directory).
   /// Without an env checkpoint, a resumed run restarts every episode: the weights continue
   /// exactly, the experience does not.
+  /// With K ranks every rank calls it: rank 0 writes the agent, each rank its env's state.
   void save(const std::string& dir) {
-    core::replace_directory(dir, [&](const std::string& tmp) {
-      agent::save_checkpoint(tmp, model_, trainer_);
-      if constexpr (CheckpointableEnv<E>) env_.save_state(tmp, obs_);
+    auto per_env = gathered_per_env_state();  // collective: before any rank writes
+    auto write_own = [&](const std::string& tmp) {
+      const std::string own = rank_directory(tmp);
+      std::filesystem::create_directories(own);
+      if constexpr (CheckpointableEnv<E>) env_.save_state(own, obs_);
       core::StateWriter w;
       statistics_fields(w);
-      w.save(tmp + "/runner_state.bin");
+      w.save(own + "/runner_state.bin");
+    };
+    if (comm_.rank() != 0) {
+      comm_.barrier();  // rank 0 has made the fresh directory
+      write_own(dir + ".tmp");
+      comm_.barrier();  // before rank 0 puts it in place
+      return;
+    }
+    core::replace_directory(dir, [&](const std::string& tmp) {
+      comm_.barrier();
+      swap_per_env_state(per_env);  // the checkpoint holds every rank's envs, in env order
+      try {
+        agent::save_checkpoint(tmp, model_, trainer_);
+      } catch (...) {
+        swap_per_env_state(per_env);
+        throw;
+      }
+      swap_per_env_state(per_env);
+      if (!comm_.single())
+        core::write_file_atomic(tmp + "/ranks.txt", std::to_string(comm_.size()) + " " +
+                                                        std::to_string(trainer_.shard.total) +
+                                                        "\n");
+      write_own(tmp);
+      comm_.barrier();
     });
   }
   /// Restores `dir`; when it is missing or refused (corrupt, cut short), the previous
@@ -154,7 +198,7 @@ class Runner {
     env::StepInfo<S> info;
     IterationLog log;
     std::vector<double> term_sum;
-    const Index T = model_.cfg.ppo.steps_per_env, N = env_.num_envs();
+    const Index T = model_.cfg.ppo.steps_per_env;
     level_sum_ = 0;
     if (model_.cfg.ppo.anneal_learning_rate)
       trainer_.adam.lr =
@@ -171,17 +215,27 @@ class Runner {
       account(info, trainer_.reward, log, term_sum);  // before any reward scaling
     }
     agent::compute_returns(model_, trainer_, rollout_, view());
-    env_steps_ += T * N;
+    const Index all_envs = trainer_.shard.total;
+    env_steps_ += T * all_envs;
     log.env_steps = env_steps_;
     log.collection_s = std::chrono::duration<double>(clock::now() - t0).count();
-    log.mean_return = mean(returns_);
-    log.mean_episode_length = mean(lengths_);
-    log.mean_terrain_level = level_sum_ / double(T * N);
+    // the logged statistics over every rank's envs: sums and counts, reduced at once
+    term_sum.resize(info.term_names.size(), 0.0);
+    std::vector<double> sums = {sum(returns_), double(returns_.size()), sum(lengths_),
+                                double(lengths_.size()), level_sum_, double(log.episodes)};
+    sums.insert(sums.end(), term_sum.begin(), term_sum.end());
+    for (auto c : log.reason_counts) sums.push_back(double(c));
+    comm_.allreduce_sum(std::span<double>(sums));
+    log.mean_return = sums[1] > 0 ? sums[0] / sums[1] : 0.0;
+    log.mean_episode_length = sums[3] > 0 ? sums[2] / sums[3] : 0.0;
+    log.mean_terrain_level = sums[4] / double(T * all_envs);
+    log.episodes = static_cast<std::int64_t>(sums[5]);
     log.term_names = info.term_names;
     log.term_means.resize(info.term_names.size());
     for (std::size_t i = 0; i < log.term_means.size(); ++i)
-      log.term_means[i] =
-          log.episodes > 0 && i < term_sum.size() ? term_sum[i] / double(log.episodes) : 0;
+      log.term_means[i] = log.episodes > 0 ? sums[6 + i] / double(log.episodes) : 0;
+    for (std::size_t i = 0; i < log.reason_counts.size(); ++i)
+      log.reason_counts[i] = static_cast<std::int64_t>(sums[6 + term_sum.size() + i]);
     return log;
   }
 
@@ -211,11 +265,13 @@ class Runner {
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       const double per_it = log.elapsed_s / double(trainer_.iteration - first);
       log.eta_s = per_it * double(cfg_.iterations - trainer_.iteration);
-      on_log(log);
+      check_ranks_agree();
+      if (comm_.rank() == 0) on_log(log);
       const bool saved = trainer_.iteration % cfg_.save_interval == 0;
       if (saved) save(cfg_.run_dir + "/checkpoint");
-      if ((stop != nullptr && stop->load()) ||
-          (cfg_.time_budget_s > 0 && log.elapsed_s + per_it > cfg_.time_budget_s)) {
+      // the ranks stop together (a stop request or the budget, on any rank)
+      if (comm_.any((stop != nullptr && stop->load()) ||
+                    (cfg_.time_budget_s > 0 && log.elapsed_s + per_it > cfg_.time_budget_s))) {
         if (!saved) save(cfg_.run_dir + "/checkpoint");
         return;
       }
@@ -228,17 +284,50 @@ class Runner {
  private:
   void load_from(const std::string& dir) {
     WMLOCO_REQUIRE(std::filesystem::exists(dir + "/state.json"), "no checkpoint in '", dir, "'");
-    agent::load_checkpoint(dir, model_, trainer_);
+    // the checkpoint's per-env state is every rank's: load it whole, keep this rank's columns
+    auto per_env = gathered_per_env_state();
+    swap_per_env_state(per_env);
+    try {
+      agent::load_checkpoint(dir, model_, trainer_);
+    } catch (...) {
+      swap_per_env_state(per_env);
+      throw;
+    }
+    for (auto& [loaded, local] : per_env)
+      if (loaded->size() > 0) local = loaded->middleCols(trainer_.shard.first, local.cols());
+    swap_per_env_state(per_env);
     env_steps_ = trainer_.iteration * steps_per_iteration();
+    int saved_ranks = 1;
+    if (std::filesystem::exists(dir + "/ranks.txt")) {
+      std::istringstream in(core::read_file(dir + "/ranks.txt", "checkpoint rank count"));
+      Index saved_envs = 0;
+      in >> saved_ranks >> saved_envs;
+      WMLOCO_REQUIRE(in && saved_ranks >= 1, dir, "/ranks.txt: expected '<ranks> <envs>'");
+      WMLOCO_REQUIRE(saved_envs == trainer_.shard.total, dir, ": a run of ", saved_envs,
+                     " envs (", saved_ranks, " ranks of ", saved_envs / saved_ranks,
+                     "); this one has ", trainer_.shard.total, " (", comm_.size(), " of ",
+                     trainer_.shard.count, "): resume with env.num_envs = ", saved_envs);
+    }
+    const bool same_ranks = saved_ranks == comm_.size();
+    if (!same_ranks && comm_.rank() == 0)
+      std::cout << "resuming a checkpoint of " << saved_ranks << " rank(s) on " << comm_.size()
+                << ": the weights, optimisers and normalisers continue exactly; the envs' "
+                   "states belong to the old ranks, so every episode restarts\n";
+    const std::string own = rank_directory(dir);
     // the logged episode statistics (absent from checkpoints written before they were kept)
-    if (std::filesystem::exists(dir + "/runner_state.bin")) {
-      core::StateReader r(dir + "/runner_state.bin");
+    if (same_ranks && std::filesystem::exists(own + "/runner_state.bin")) {
+      core::StateReader r(own + "/runner_state.bin");
       statistics_fields(r);
       r.finish();
     }
+    bool restored_env = false;
     if constexpr (CheckpointableEnv<E>) {
-      env_.load_state(dir, obs_);
-    } else {
+      if (same_ranks) {
+        env_.load_state(own, obs_);
+        restored_env = true;
+      }
+    }
+    if (!restored_env) {
       episode_return_.setZero();
       episode_length_.setZero();
       // the envs restart their episodes: so must the agent's memory of them
@@ -249,6 +338,71 @@ class Runner {
       trainer_.last_reward.setZero();
       env_.reset_all(obs_);
     }
+  }
+
+  /// Where this rank's env state goes in checkpoint `dir` (one process: `dir` itself).
+  std::string rank_directory(const std::string& dir) const {
+    return comm_.single() ? dir : dir + "/rank" + std::to_string(comm_.rank());
+  }
+
+  /// The trainer's per-env state ([rows × envs], one column per env), each beside its
+  /// gathered copy over every rank [rows × all envs] (a copy of it with one rank).
+  std::vector<std::pair<MatX<S>*, MatX<S>>> gathered_per_env_state() {
+    auto& a = trainer_.actor;
+    std::vector<std::pair<MatX<S>*, MatX<S>>> out;
+    for (MatX<S>* m : {&a.world_model.deter, &a.world_model.stoch, &a.prev_action,
+                       &a.action_history, &a.wm_pending, &trainer_.start, &trainer_.last_reward,
+                       &trainer_.discounted_return}) {
+      const auto all = comm_.allgather(std::span<const S>(m->data(), std::size_t(m->size())));
+      out.emplace_back(m, ConstMatMap<S>(all.data(), m->rows(), m->cols() * comm_.size()));
+    }
+    return out;
+  }
+  static void swap_per_env_state(std::vector<std::pair<MatX<S>*, MatX<S>>>& state) {
+    for (auto& [mine, all] : state) mine->swap(all);
+  }
+
+  /// A divergence of the ranks' weights (which identical reduced gradients rule out) stops the
+  /// run on every rank with where they first differ.
+  void check_ranks_agree() {
+    if (comm_.single()) return;
+    const auto& w = model_.arena.values();
+    std::uint32_t crc = core::crc32c(w.data(), std::size_t(w.size()) * sizeof(S));
+    const auto& mu = model_.proprio_normalizer.mean;
+    crc = core::crc32c(mu.data(), std::size_t(mu.size()) * sizeof(S), crc);
+    const auto hashes = comm_.allgather(std::uint64_t(crc));
+    if (std::all_of(hashes.begin(), hashes.end(), [&](auto h) { return h == hashes[0]; }))
+      return;
+    // rank 0's weights to every rank: each finds its first differing tensor
+    VecX<S> reference = w;
+    comm_.broadcast(std::as_writable_bytes(std::span(reference.data(), std::size_t(w.size()))), 0);
+    float first = -1, largest = 0;
+    const auto& entries = model_.arena.entries();
+    for (std::size_t i = 0; i < entries.size(); ++i) {
+      const auto& e = entries[i];
+      const float d = static_cast<float>(
+          (w.segment(e.offset, e.rows * e.cols) - reference.segment(e.offset, e.rows * e.cols))
+              .cwiseAbs()
+              .maxCoeff());
+      if (d > 0 && first < 0) first = float(i);
+      largest = std::max(largest, d);
+    }
+    const float mine[2] = {first, largest};
+    const auto all = comm_.allgather(std::span<const float>(mine));
+    std::ostringstream why;
+    for (int r = 1; r < comm_.size(); ++r) {
+      const float f = all[std::size_t(2 * r)], d = all[std::size_t(2 * r + 1)];
+      why << "; rank " << r << ": hash " << hashes[std::size_t(r)];
+      if (f >= 0)
+        why << ", first differing tensor '" << entries[std::size_t(f)].name << "', max |diff| "
+            << d;
+      else if (hashes[std::size_t(r)] != hashes[0])
+        why << ", same weights (the proprio normaliser differs)";
+    }
+    WMLOCO_REQUIRE(false, "the ranks' weights diverged after iteration ", trainer_.iteration,
+                   " (rank 0: hash ", hashes[0], why.str(),
+                   "): a rank computed a different update; the run stops (the last checkpoint "
+                   "is intact)");
   }
 
   agent::ObservationView<S> view() const {
@@ -270,10 +424,10 @@ class Runner {
     lengths_.assign(lengths.begin(), lengths.end());
   }
 
-  static double mean(const std::deque<double>& d) {
+  static double sum(const std::deque<double>& d) {
     double s = 0;
     for (double v : d) s += v;
-    return d.empty() ? 0.0 : s / double(d.size());
+    return s;
   }
 
   // episode bookkeeping from one step: returns, lengths, term sums, how episodes ended
@@ -310,6 +464,7 @@ class Runner {
   Config cfg_;
   E& env_;
   amp::MotionLibrary expert_;
+  const core::Communicator& comm_;
   agent::Model<S> model_;
   agent::Trainer<S> trainer_;
   agent::Rollout<S> rollout_;
