@@ -10,7 +10,8 @@ required=(g++ cmake make libeigen3-dev libfcl-dev libccd-dev)
 # Catch2 for the tests; Debian's MuJoCo CMake config names libqhull's headers and calls
 # find_dependency(OpenGL) without depending on either package; onnx and numpy for the ONNX
 # export's parity tests (tools/onnx_check.py)
-tests=(catch2 libmujoco-dev libqhull-dev libgl-dev libopengl-dev python3-onnx python3-numpy)
+tests=(catch2 libmujoco-dev libqhull-dev libgl-dev libopengl-dev python3-onnx python3-numpy
+       openmpi-bin libopenmpi-dev)
 optional=(libtorch-dev libopenblas0-pthread libembree-dev python3-torch)
 wanted=("${required[@]}")
 case "${1:-}" in

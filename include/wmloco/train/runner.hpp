@@ -284,6 +284,17 @@ class Runner {
  private:
   void load_from(const std::string& dir) {
     WMLOCO_REQUIRE(std::filesystem::exists(dir + "/state.json"), "no checkpoint in '", dir, "'");
+    int saved_ranks = 1;
+    if (std::filesystem::exists(dir + "/ranks.txt")) {
+      std::istringstream in(core::read_file(dir + "/ranks.txt", "checkpoint rank count"));
+      Index saved_envs = 0;
+      in >> saved_ranks >> saved_envs;
+      WMLOCO_REQUIRE(in && saved_ranks >= 1, dir, "/ranks.txt: expected '<ranks> <envs>'");
+      WMLOCO_REQUIRE(saved_envs == trainer_.shard.total, dir, ": a run of ", saved_envs,
+                     " envs (", saved_ranks, " ranks of ", saved_envs / saved_ranks,
+                     "); this one has ", trainer_.shard.total, " (", comm_.size(), " of ",
+                     trainer_.shard.count, "): resume with env.num_envs = ", saved_envs);
+    }
     // the checkpoint's per-env state is every rank's: load it whole, keep this rank's columns
     auto per_env = gathered_per_env_state();
     swap_per_env_state(per_env);
@@ -297,17 +308,6 @@ class Runner {
       if (loaded->size() > 0) local = loaded->middleCols(trainer_.shard.first, local.cols());
     swap_per_env_state(per_env);
     env_steps_ = trainer_.iteration * steps_per_iteration();
-    int saved_ranks = 1;
-    if (std::filesystem::exists(dir + "/ranks.txt")) {
-      std::istringstream in(core::read_file(dir + "/ranks.txt", "checkpoint rank count"));
-      Index saved_envs = 0;
-      in >> saved_ranks >> saved_envs;
-      WMLOCO_REQUIRE(in && saved_ranks >= 1, dir, "/ranks.txt: expected '<ranks> <envs>'");
-      WMLOCO_REQUIRE(saved_envs == trainer_.shard.total, dir, ": a run of ", saved_envs,
-                     " envs (", saved_ranks, " ranks of ", saved_envs / saved_ranks,
-                     "); this one has ", trainer_.shard.total, " (", comm_.size(), " of ",
-                     trainer_.shard.count, "): resume with env.num_envs = ", saved_envs);
-    }
     const bool same_ranks = saved_ranks == comm_.size();
     if (!same_ranks && comm_.rank() == 0)
       std::cout << "resuming a checkpoint of " << saved_ranks << " rank(s) on " << comm_.size()
