@@ -10,7 +10,8 @@ sizes=("$@")
 bench=$build/benchmarks/wmloco_bench_dist_data_parallel
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1
 for n in "${sizes[@]}"; do
-  "$bench" "$n" 1
-  OMP_NUM_THREADS=2 "$bench" "$n" 2
-  mpirun -np 2 --oversubscribe --bind-to none "$bench" "$n" 1
+  iterations=$((n <= 64 ? 2 : 1))  # timed iterations after the warm-up one (N 256: ~40 s each)
+  "$bench" "$n" 1 "$iterations"
+  OMP_NUM_THREADS=2 "$bench" "$n" 2 "$iterations"
+  mpirun -np 2 --oversubscribe --bind-to none "$bench" "$n" 1 "$iterations"
 done
