@@ -46,6 +46,8 @@ if(MPI_CXX_FOUND)
   add_library(wmloco_mpi INTERFACE)
   add_library(wmloco::mpi ALIAS wmloco_mpi)
   target_link_libraries(wmloco_mpi INTERFACE wmloco MPI::MPI_CXX)
+  # the C API only: OpenMPI's and MPICH's deprecated C++ bindings cost compile time and warnings
+  target_compile_definitions(wmloco_mpi INTERFACE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
 endif()
 
 # the flags of our own targets (tests, examples, benchmarks); never exported
