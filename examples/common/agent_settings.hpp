@@ -61,6 +61,7 @@ inline void add_agent_settings(train::Settings& s, agent::Config& a) {
   s.add("ppo.steps_per_env", p.steps_per_env, "T: steps collected per env per iteration");
   s.add("ppo.learning_epochs", p.learning_epochs, "epochs per update");
   s.add("ppo.mini_batches", p.mini_batches, "minibatches per epoch (must divide env.num_envs; without a world model, the samples)");
+  s.add("ppo.balanced_ranks", p.balanced_ranks, "under MPI: as many envs of each rank per minibatch (faster; not one process's shuffle)");
   s.add("ppo.learning_rate", p.learning_rate, "initial learning rate");
   s.add("ppo.schedule_adaptive", p.schedule_adaptive, "KL-adaptive learning rate");
   s.add("ppo.desired_kl", p.desired_kl, "target KL");

@@ -736,3 +736,37 @@ TEST_CASE("warm start refuses what cannot be joined, naming it, and changes noth
   auto blind = agent::make_model<float>(blind_cfg);
   CHECK_THROWS_WITH(agent::warm_start(seeing, blind), Catch::Contains("depth_encoder"));
 }
+
+TEST_CASE("data-parallel minibatches: one process's shuffle, or as many envs of every rank",
+          "[agent][dist]") {
+  const Index T = 3, envs = 8;
+  const core::Shard one{0, envs, envs}, rank1{4, 4, envs};
+  for (const bool recurrent : {true, false}) {
+    core::Rng a(5), b(5);
+    // one process: the plain shuffles of ppo, whatever per_rank says
+    const auto plain = agent::detail::minibatch_columns(recurrent, T, one, 2, true, a);
+    const auto direct = recurrent ? ppo::env_minibatches(envs, 2, b)
+                                  : ppo::sample_minibatches(T * envs, 2, b);
+    for (std::size_t k = 0; k < plain.size(); ++k) {
+      auto expected = direct[k];
+      if (recurrent) {
+        expected.clear();
+        for (Index t = 0; t < T; ++t)
+          for (Index e : direct[k]) expected.push_back(t * envs + e);
+      }
+      CHECK(plain[k] == expected);
+    }
+    // two ranks, per_rank: every minibatch holds half of each rank's columns
+    core::Rng c(5);
+    const auto balanced = agent::detail::minibatch_columns(recurrent, T, rank1, 2, true, c);
+    std::vector<Index> all;
+    for (const auto& mb : balanced) {
+      std::vector<Index> columns, positions;
+      agent::detail::local_part(mb, rank1, columns, positions);
+      CHECK(columns.size() == mb.size() / 2);
+      all.insert(all.end(), mb.begin(), mb.end());
+    }
+    std::sort(all.begin(), all.end());
+    for (std::size_t i = 0; i < all.size(); ++i) CHECK(all[i] == Index(i));  // each column once
+  }
+}

@@ -4,6 +4,7 @@
 //   resume  a K-rank run saved after one iteration and resumed continues bit for bit; the same
 //           checkpoint resumed by one process keeps the weights exactly and restarts episodes
 // Prints one line per check; exits non-zero when one fails (every rank: MPI_Abort).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -208,6 +209,22 @@ void parity(const core::Communicator& comm, agent::Method method, const std::str
           name + ": the same AMP discriminator");
 }
 
+// ppo.balanced_ranks: minibatches with as many envs of each rank; the ranks stay in step
+void balanced(const core::Communicator& comm, const std::string& dir) {
+  auto a = small_agent(agent::Method::wmloco);
+  a.ppo.balanced_ranks = true;
+  const Index n = all_envs / comm.size();
+  Run ranks(a, train_config(dir), comm, comm.rank() * n, n);
+  const VecX<float> before = ranks.runner.model().arena.values();
+  ranks.runner.step();
+  const auto& w = ranks.runner.model().arena.values();
+  const auto crc = core::crc32c(w.data(), std::size_t(w.size()) * sizeof(float));
+  const auto all = comm.allgather(std::uint64_t(crc));
+  check(comm, std::all_of(all.begin(), all.end(), [&](auto h) { return h == all[0]; }) &&
+                  relative_difference(w, before) > 1e-3,
+        "balanced_ranks: the update moves the weights and every rank holds the same");
+}
+
 void resume(const core::Communicator& comm, const std::string& dir) {
   const auto a = small_agent(agent::Method::wmloco);
   const Index n = all_envs / comm.size();
@@ -250,6 +267,7 @@ int main(int argc, char** argv) {
     if (mode == "parity") {
       parity(world, agent::Method::wmloco, dir.string());
       parity(world, agent::Method::ppo, dir.string());
+      balanced(world, dir.string());
     } else {
       resume(world, dir.string());
     }

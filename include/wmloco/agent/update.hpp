@@ -45,23 +45,34 @@ void gather_scalars(const MatX<S>& from, const std::vector<Index>& columns, MatX
     to(0, Index(i)) = from(columns[i] / envs, columns[i] % envs);
 }
 
-/// The storage columns of each minibatch of one epoch. A recurrent agent (the world model)
-/// needs whole sequences: a permutation of the envs, each part's columns time-major (step t of
-/// the part's envs at [t·B, (t+1)·B)). Without recurrence the samples themselves are shuffled,
-/// as rsl_rl's and CleanRL's feed-forward generators do.
+/// The storage columns of each minibatch of one epoch, over every rank's envs (column t·total + e
+/// is step t of global env e). A recurrent agent (the world model) needs whole sequences: a
+/// permutation of the envs, each part's columns time-major (step t of the part's envs at
+/// [t·B, (t+1)·B)). Without recurrence the samples themselves are shuffled, as rsl_rl's and
+/// CleanRL's feed-forward generators do. `per_rank` (ppo.balanced_ranks, K > 1 ranks) shuffles
+/// each rank's envs (samples) apart, so that every minibatch takes as many of each rank's: no
+/// rank waits for a larger part, but the minibatches are no longer one process's.
 template <class Rng>
-std::vector<std::vector<Index>> minibatch_columns(bool recurrent, Index steps, Index envs,
-                                                  Index mini_batches, Rng& rng) {
-  std::vector<std::vector<Index>> out;
-  if (recurrent) {
-    for (const auto& pick : ppo::env_minibatches(envs, mini_batches, rng)) {
-      auto& columns = out.emplace_back();
-      for (Index t = 0; t < steps; ++t)
-        for (Index e : pick) columns.push_back(t * envs + e);
-    }
-    return out;
+std::vector<std::vector<Index>> minibatch_columns(bool recurrent, Index steps,
+                                                  const core::Shard& shard, Index mini_batches,
+                                                  bool per_rank, Rng& rng) {
+  const Index group = per_rank ? shard.count : shard.total;  // the envs shuffled together
+  std::vector<std::vector<Index>> picks(static_cast<std::size_t>(mini_batches));
+  for (Index first = 0; first < shard.total; first += group) {  // every rank's, in rank order
+    const auto parts = recurrent ? ppo::env_minibatches(group, mini_batches, rng)
+                                 : ppo::sample_minibatches(steps * group, mini_batches, rng);
+    for (std::size_t k = 0; k < parts.size(); ++k)
+      for (Index u : parts[k])  // an env, or a sample t·group + e
+        picks[k].push_back(recurrent ? first + u : u / group * shard.total + first + u % group);
   }
-  return ppo::sample_minibatches(steps * envs, mini_batches, rng);
+  if (!recurrent) return picks;
+  std::vector<std::vector<Index>> out;
+  for (const auto& pick : picks) {
+    auto& columns = out.emplace_back();
+    for (Index t = 0; t < steps; ++t)
+      for (Index e : pick) columns.push_back(t * shard.total + e);
+  }
+  return out;
 }
 
 /// This rank's part of a minibatch of the run's storage columns (column t·total + e is step t
@@ -156,8 +167,8 @@ UpdateStats update(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, const amp::Motion
   for (Index epoch = 0; epoch < c.ppo.learning_epochs; ++epoch) {
     const bool recurrent = c.has_world_model();
     // the shuffle of every rank's envs together: tr.rng is the same on every rank
-    const auto batches =
-        detail::minibatch_columns(recurrent, T, tr.shard.total, c.ppo.mini_batches, tr.rng);
+    const auto batches = detail::minibatch_columns(recurrent, T, tr.shard, c.ppo.mini_batches,
+                                                   c.ppo.balanced_ranks, tr.rng);
     for (std::size_t k = 0; k < batches.size(); ++k) {
       // with K ranks each computes the mean losses of its part of the minibatch; the gradients
       // weighted by the part's share and summed over the ranks are those of the whole minibatch

@@ -31,6 +31,10 @@ struct Config {
   /// normalise per minibatch instead (CleanRL's norm_adv; rsl_rl's
   /// normalize_advantage_per_mini_batch)
   bool normalize_advantage_per_mini_batch = false;
+  /// Data parallel over K ranks: every minibatch takes as many envs (samples) of each rank, each
+  /// rank's shuffled apart, so no rank waits for a larger part; off, a minibatch is a random
+  /// part of all envs, which makes one process's update (docs/distributed.md)
+  bool balanced_ranks = false;
 };
 
 /// Throws `wmloco::Error` naming the first field out of range.
