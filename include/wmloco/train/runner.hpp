@@ -124,7 +124,6 @@ class Runner {
   std::int64_t steps_per_iteration() const {
     return model_.cfg.ppo.steps_per_env * trainer_.shard.total;
   }
-  const core::Communicator& communicator() const { return comm_; }
 
   /// Saves the agent and trainer (and the env, when it is checkpointable) into `dir`, as one
   /// unit: the checkpoint it replaces stays beside it as "<dir>.prev" (core::replace_directory).
