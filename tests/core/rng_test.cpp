@@ -89,7 +89,7 @@ TEST_CASE("below(n) covers [0, n) evenly", "[core][rng]") {
 TEST_CASE("skip(n) lands where n draws would, from any position in a block", "[core][rng]") {
   for (int start = 0; start < 6; ++start)
     for (std::uint64_t n : {0, 1, 2, 3, 4, 5, 7, 8, 13, 1000}) {
-      core::Rng drawn(11, 2), skipped(11, 2);
+      Rng drawn(11, 2), skipped(11, 2);
       for (int i = 0; i < start; ++i) {
         drawn.next_u32();
         skipped.next_u32();
@@ -98,7 +98,7 @@ TEST_CASE("skip(n) lands where n draws would, from any position in a block", "[c
       skipped.skip(n);
       for (int i = 0; i < 9; ++i) CHECK(skipped.next_u32() == drawn.next_u32());
     }
-  core::Rng a(3), b(3);  // a normal is 4 outputs: skipping 4·k is drawing k normals
+  Rng a(3), b(3);  // a normal is 4 outputs: skipping 4·k is drawing k normals
   for (int i = 0; i < 5; ++i) a.normal<float>();
   b.skip(20);
   CHECK(a.normal<double>() == b.normal<double>());
