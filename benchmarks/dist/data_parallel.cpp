@@ -9,6 +9,9 @@
 // one-double allreduce (the latency), the inputs of docs/distributed.md's scaling estimate.
 // benchmarks/dist/run.sh runs the 1 rank × 1 thread, 1 × 2 and 2 × 1 configurations.
 //
+// WMLOCO_BALANCED_RANKS=1 sets ppo.balanced_ranks (equal parts of every rank's envs per
+// minibatch).
+//
 // usage: [mpirun -np K] wmloco_bench_dist_data_parallel N THREADS [ITERATIONS=2]
 // anchors: mpi
 #include <chrono>
@@ -77,6 +80,8 @@ int run(const core::Communicator& world, Index n, int threads, int iterations) {
   sim::ReferenceSim sim(g1, sim::ReferenceSimConfig{ec.num_envs, 4, threads});
   env::LocomotionTask<sim::ReferenceSim, float> task(ec, sim);
   agent::Config ac;  // the default WM-LOCO agent and PPO settings
+  const char* balanced = std::getenv("WMLOCO_BALANCED_RANKS");
+  ac.ppo.balanced_ranks = balanced != nullptr && std::string(balanced) == "1";
   train::Config tc;
   tc.iterations = iterations + 1;
   tc.run_dir = (std::filesystem::temp_directory_path() / "wmloco_bench_data_parallel").string();
@@ -110,10 +115,12 @@ int run(const core::Communicator& world, Index n, int threads, int iterations) {
                 "\"iteration_s\": %.4g, \"collection_s\": %.4g, \"learning_s\": %.4g, "
                 "\"samples_per_s\": %.5g, \"update_samples_per_s\": %.5g, "
                 "\"collective_share\": %.4f, \"collective_bytes_per_iteration\": %.4g, "
-                "\"collective_calls_per_iteration\": %ld, \"gradient_bytes\": %.6g}\n",
+                "\"collective_calls_per_iteration\": %ld, \"gradient_bytes\": %.6g, "
+                "\"balanced_ranks\": %s}\n",
                 long(n), ranks, threads, it, bench::detail::median(collection_s), learn,
                 steps / it, steps * double(ac.ppo.learning_epochs) / learn,
-                bench::detail::median(share), bytes, calls, grad_bytes);
+                bench::detail::median(share), bytes, calls, grad_bytes,
+                ac.ppo.balanced_ranks ? "true" : "false");
     std::fflush(stdout);
   }
   if (ranks > 1) {  // the collectives alone, after a barrier: bandwidth and latency
