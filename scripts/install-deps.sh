@@ -2,14 +2,14 @@
 # Installs what wmloco needs from Debian's packages. Idempotent: packages already present are
 # left alone. Usage: scripts/install-deps.sh [--tests | --optional]
 #   (default)   the compiler, CMake, and the headers' dependencies (Eigen, FCL, libccd)
-#   --tests     also Catch2, MuJoCo and python3-onnx, so the MuJoCo cross-checks, the Gymnasium
-#               tasks' tests and the ONNX export's parity tests run
+#   --tests     also Catch2, MuJoCo, python3-onnx and OpenMPI, so the MuJoCo cross-checks, the
+#               Gymnasium tasks' tests, the ONNX export's parity tests and the MPI tests run
 #   --optional  also the peers used by the benchmarks' anchors (libtorch, Embree, PyTorch)
 set -euo pipefail
 required=(g++ cmake make libeigen3-dev libfcl-dev libccd-dev)
 # Catch2 for the tests; Debian's MuJoCo CMake config names libqhull's headers and calls
 # find_dependency(OpenGL) without depending on either package; onnx and numpy for the ONNX
-# export's parity tests (tools/onnx_check.py)
+# export's parity tests (tools/onnx_check.py); OpenMPI for data-parallel training and its tests
 tests=(catch2 libmujoco-dev libqhull-dev libgl-dev libopengl-dev python3-onnx python3-numpy
        openmpi-bin libopenmpi-dev)
 optional=(libtorch-dev libopenblas0-pthread libembree-dev python3-torch)
