@@ -77,10 +77,11 @@ int train_and_evaluate(const examples::RunConfig& c, const train::Settings& s, b
   Eigen::setNbThreads(1);
   train::Config tc = c.train;
   if (tc.gemm_threads == 0) tc.gemm_threads = c.env.threads;
-  // this rank's envs: env.num_envs / K of them, their random streams this rank's own
+  // this rank's envs: env.num_envs / K of them, envs [rank·N/K, (rank + 1)·N/K) of the batch
   env::Config shard = c.env;
   shard.num_envs /= comm.size();
-  if (!comm.single()) shard.seed = core::mix64(c.env.seed ^ core::mix64(std::uint64_t(comm.rank())));
+  shard.first_env = shard.num_envs * comm.rank();
+  shard.total_envs = c.env.num_envs;
   examples::Rig<Sim> rig(c, shard);
   train::Runner runner(tc, c.agent, rig.task, examples::load_motion(c), comm);
   if (resume && lead) {

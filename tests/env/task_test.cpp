@@ -491,6 +491,36 @@ TEST_CASE("determinism: the same seed gives the same run on 1 and 2 threads", "[
   CHECK(one == two);
 }
 
+TEST_CASE("shards: envs [2, 4) of a batch of 4 step exactly as a task of those two envs",
+          "[env][shard]") {
+  env::Config c = small_config(4);
+  c.termination.episode_length = 0.1;  // resets, curriculum moves and new commands
+  c.randomization.push_interval = 0.06;
+  c.action.noise_std = 0.05;
+  c.obs.noise_level = 1.0;
+  env::Config half = c;
+  half.num_envs = 2;
+  half.first_env = 2;
+  half.total_envs = 4;
+  Rig whole(c), shard(half);
+  core::Rng rng(8);
+  MatX<double> a(12, 4);
+  for (int k = 0; k < 12; ++k) {
+    for (Index i = 0; i < a.size(); ++i) a.data()[i] = 0.3 * rng.normal<double>();
+    whole.step(a);
+    shard.step(a.rightCols(2));
+    CHECK(shard.obs.proprio == whole.obs.proprio.rightCols(2));
+    CHECK(shard.obs.depth == whole.obs.depth.rightCols(2));
+    CHECK(shard.info.reward == whole.info.reward.rightCols(2));
+  }
+  for (Index e = 0; e < 2; ++e) {
+    CHECK(shard.task.level(e) == whole.task.level(e + 2));
+    CHECK(shard.task.commands().col(e) == whole.task.commands().col(e + 2));
+  }
+  half.first_env = 3;
+  CHECK_THROWS_WITH(env::validate(half), Catch::Contains("first_env (3)"));
+}
+
 TEST_CASE("checkpoint: a restored task continues bit-exactly", "[env][checkpoint]") {
   const auto dir = std::filesystem::temp_directory_path() / "wmloco_task_state";
   std::filesystem::create_directories(dir);

@@ -138,6 +138,11 @@ struct Config {
   Index num_envs = 1;            ///< N; must equal the sim's
   int threads = 1;               ///< task worker threads (sensors, rewards, observations)
   std::uint64_t seed = 1;        ///< root of the per-env Rng streams (`Rng::split(env)`)
+  /// A shard of a larger batch (data-parallel ranks): this task's env e is env `first_env + e`
+  /// of `total_envs` (0: `num_envs`), with that env's random stream and initial curriculum
+  /// level, so K shards step exactly as the one batch they split.
+  Index first_env = 0;
+  Index total_envs = 0;
   bool evaluation = false;       ///< switches DR, pushes, noise and curriculum off
   RobotConfig robot{};
   ObservationConfig obs{};
@@ -237,6 +242,10 @@ inline void validate(const Config& c) {
                  "Config.terrain.curriculum.num_levels (", c.terrain.curriculum.num_levels,
                  ") must equal terrain.world.levels.num_rows (",
                  c.terrain.world.levels.num_rows, ")");
+  WMLOCO_REQUIRE(c.first_env >= 0 && (c.total_envs == 0 ? c.first_env == 0
+                                                        : c.first_env + c.num_envs <= c.total_envs),
+                 "Config.first_env (", c.first_env, ") + num_envs (", c.num_envs,
+                 ") must fit in total_envs (", c.total_envs, ")");
   WMLOCO_REQUIRE(c.contact_threshold >= 0, "Config.contact_threshold must be >= 0, got ",
                  c.contact_threshold);
   WMLOCO_REQUIRE(c.schedule == "stairs" || c.schedule == "stones" || c.schedule == "flat",

@@ -170,7 +170,7 @@ struct TaskModel {
 /// What one step hands to the next: exactly the task's part of a checkpoint (`state_fields`;
 /// the sim's state and the pending observations are saved beside it by the task).
 struct TaskState {
-  std::vector<core::Rng> rngs;  ///< env e's stream `Rng(seed).split(e)`
+  std::vector<core::Rng> rngs;  ///< env e's stream `Rng(seed).split(first_env + e)`
   terrain::CurriculumState curriculum;
   std::vector<int> tile;                  ///< index into `world.tiles()` per env
   std::vector<long> steps;                ///< control steps since the env's reset
@@ -200,11 +200,17 @@ struct TaskState {
     const auto un = static_cast<std::size_t>(n);
     rngs.reserve(un);
     const core::Rng root(m.config.seed);
-    for (Index e = 0; e < n; ++e) rngs.push_back(root.split(static_cast<std::uint64_t>(e)));
-    core::Rng curriculum_rng = root.split(static_cast<std::uint64_t>(n));
+    const Index first = m.config.first_env;
+    const Index total = m.config.total_envs > 0 ? m.config.total_envs : n;
+    for (Index e = 0; e < n; ++e)
+      rngs.push_back(root.split(static_cast<std::uint64_t>(first + e)));
+    core::Rng curriculum_rng = root.split(static_cast<std::uint64_t>(total));
     if (m.config.terrain.grid) {
-      curriculum = terrain::init_curriculum(m.config.terrain.curriculum, static_cast<int>(n),
-                                            m.world.cols(), curriculum_rng);
+      // the whole batch's initial levels, of which this shard keeps its own
+      terrain::CurriculumState all = terrain::init_curriculum(
+          m.config.terrain.curriculum, static_cast<int>(total), m.world.cols(), curriculum_rng);
+      curriculum.level.assign(all.level.begin() + first, all.level.begin() + first + n);
+      curriculum.column.assign(all.column.begin() + first, all.column.begin() + first + n);
     } else {
       curriculum.level.assign(un, 0);
       curriculum.column.assign(un, 0);
