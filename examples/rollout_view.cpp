@@ -53,12 +53,7 @@ std::vector<sensors::ScenePrimitive> robot_primitives(const sim::G1& robot, cons
     WMLOCO_REQUIRE(index[i] >= 0, "rollout_view: the simulator has no body '", bodies[i].name,
                    "' of the model");
   }
-  auto pose = [&](std::size_t i) {
-    const auto b = index[i];
-    const auto q = s.body_orientations().col(0).segment(4 * b, 4);
-    return core::Pose<double>{s.body_positions().col(0).segment(3 * b, 3),
-                              Quat<double>(q[0], q[1], q[2], q[3]).normalized()};
-  };
+  auto pose = [&](std::size_t i) { return env::body_pose(s, 0, index[i]); };
   std::vector<sensors::ScenePrimitive> out;
   for (std::size_t i = 0; i < bodies.size(); ++i) {
     const auto p = pose(i);

@@ -29,10 +29,7 @@ class KneeMeshes {
   /// Whether knee link k (0 left, 1 right) of env e touches the terrain: its mesh, exactly.
   template <env::RobotSim Sim>
   bool mesh_touches(const Sim& sim, Index e, std::size_t k) {
-    const auto q = sim.body_orientations().col(e).segment(4 * body_[k], 4);
-    const core::Pose<double> pose{sim.body_positions().col(e).segment(3 * body_[k], 3),
-                                  Quat<double>(q[0], q[1], q[2], q[3]).normalized()};
-    return meshes_[k].collides(terrain_, pose);
+    return meshes_[k].collides(terrain_, env::body_pose(sim, e, body_[k]));
   }
   /// Whether the simulator reports a contact force on knee link k of env e (its shin capsule).
   template <env::RobotSim Sim>

@@ -106,4 +106,12 @@ Index body_index(const T& sim, std::string_view name) {
   return -1;
 }
 
+/// The world pose of body block `b` of env `e` from a sim's read-backs.
+template <RobotSim T>
+core::Pose<double> body_pose(const T& sim, Index e, Index b) {
+  const auto q = sim.body_orientations().col(e).segment(4 * b, 4);
+  return {sim.body_positions().col(e).segment(3 * b, 3),
+          Quat<double>(q[0], q[1], q[2], q[3]).normalized()};
+}
+
 }  // namespace wmloco::env

@@ -69,11 +69,10 @@ class ReferenceSim : public env::SimReadback {
         model.bodies[static_cast<std::size_t>(a.body)].joint_name);
     for (const auto& b : model.bodies) body_names_.push_back(b.name);
     model_ = model;
-    base_mass_ = model.bodies[0].inertia.mass;
     const auto n = static_cast<std::size_t>(cfg.num_envs);
     for (int t = 0; t < pool_->size(); ++t) work_.emplace_back(model);
     const Data& fresh = work_[0];
-    EnvState s{fresh.q, fresh.v, fresh.time, base_mass_, 0, fresh.warm_contacts,
+    EnvState s{fresh.q, fresh.v, fresh.time, fresh.root_mass, 0, fresh.warm_contacts,
                fresh.warm_contact_lambda, fresh.warm_dry_lambda};
     states_.assign(n, s);
     friction_.assign(n, 1.0);
@@ -168,9 +167,10 @@ class ReferenceSim : public env::SimReadback {
   /// Adds `kg` at the base's centre of mass of env `env` (replaces any earlier addition).
   void set_added_base_mass(Index env, double kg) {
     check_env(env, "set_added_base_mass");
-    WMLOCO_REQUIRE(base_mass_ + kg > 0 && std::isfinite(kg),
-                   "ReferenceSim::set_added_base_mass: base mass would be ", base_mass_ + kg);
-    states_[static_cast<std::size_t>(env)].base_mass = base_mass_ + kg;
+    const double nominal = model_.bodies[0].inertia.mass;
+    WMLOCO_REQUIRE(nominal + kg > 0 && std::isfinite(kg),
+                   "ReferenceSim::set_added_base_mass: base mass would be ", nominal + kg);
+    states_[static_cast<std::size_t>(env)].base_mass = nominal + kg;
   }
   /// Changes env `env`'s base linear velocity by `dv` (world frame) [m/s].
   void push(Index env, const Vec3<double>& dv) {
@@ -223,7 +223,6 @@ class ReferenceSim : public env::SimReadback {
   std::shared_ptr<core::ThreadPool> pool_;  // shared with the other users of this thread count
   VecX<double> kp_, kd_;
   std::vector<std::string> joint_names_, body_names_;
-  double base_mass_ = 0;
   std::vector<EnvState> states_;
   Model model_;
   std::vector<Data> work_;     // one per thread
