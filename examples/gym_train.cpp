@@ -96,6 +96,8 @@ train::Settings make_settings(GymRunConfig& c) {
   s.add("train.time_budget_s", c.train.time_budget_s, "stop after this wall time (0: none)");
   s.add("train.return_window", c.train.return_window, "episodes in the running mean return");
   s.add("train.gemm_threads", c.train.gemm_threads, "Eigen GEMM threads of the agent");
+  s.add("train.deterministic", c.train.deterministic,
+        "bit-identical weights on any thread count (fixed blocks of single-threaded GEMMs)");
   return s;
 }
 

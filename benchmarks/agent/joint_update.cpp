@@ -22,6 +22,7 @@
 #include <vector>
 
 #include <wmloco/agent/update.hpp>
+#include <wmloco/core/products.hpp>
 
 #include "agent/common.hpp"
 #include "support/bench.hpp"
@@ -375,6 +376,15 @@ int main(int argc, char** argv) {
 #endif
     bench::report("agent.joint_update", "gemm_GFLOPs" + t, 3 * fwd / t_ours / 1e9, peak,
                   "eigen_sgemm_512x512x4096", "GFLOP/s");
+    // the deterministic mode (train.deterministic) against Eigen's threaded GEMM: its cost
+    const double t_fixed = bench::seconds_per_call(
+        [&] {
+          const core::DeterministicProducts fixed(true);
+          ours_step();
+        },
+        samples);
+    bench::report("agent.joint_update", "deterministic_update_T24xN171" + t, t_fixed, t_ours,
+                  "ours_eigen_threaded_gemm", "s");
   }
   return 0;
 }

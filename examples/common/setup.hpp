@@ -65,6 +65,8 @@ inline train::Settings make_settings(RunConfig& c) {
   s.add("env.sim_threads", c.sim_threads, "physics threads (0: env.threads)");
   s.add("train.gemm_threads", c.train.gemm_threads,
         "Eigen GEMM threads of the agent in collection and update (0: env.threads)");
+  s.add("train.deterministic", c.train.deterministic,
+        "bit-identical weights on any thread count (fixed blocks of single-threaded GEMMs)");
   s.add("env.seed", e.seed, "root of the envs' random streams");
   s.add("env.schedule", e.schedule, "reward schedule: stairs or stones (set by terrain)");
   s.add("env.episode_length", e.termination.episode_length, "training time limit [s]");

@@ -192,6 +192,36 @@ TEST_CASE("a slower world model (rssm.interval 5) resumes exactly too: the phase
   check_resume_is_exact("wmloco_train_resume_5", a_cfg);
 }
 
+TEST_CASE("deterministic mode: the same seed gives the same weights on 1 and 2 GEMM threads",
+          "[train][deterministic][threads]") {
+  // WM-LOCO with a wide actor and one minibatch of 64 envs × 24 steps: weight gradients with an
+  // inner dimension of 1 536 samples, which Eigen's threaded GEMM blocks by its thread count
+  auto a_cfg = small_agent(agent::Method::wmloco);
+  a_cfg.actor.expert_hidden = {256, 256};
+  a_cfg.critic.expert_hidden = {256, 256};
+  a_cfg.ppo.mini_batches = 1;
+  auto weights = [&](int threads, bool deterministic) {
+    train::Config cfg;
+    cfg.iterations = 2;
+    cfg.save_interval = 100;
+    cfg.gemm_threads = threads;
+    cfg.deterministic = deterministic;
+    cfg.run_dir = (std::filesystem::temp_directory_path() / "wmloco_train_deterministic").string();
+    std::filesystem::remove_all(cfg.run_dir);
+    PlaneEnv env(64);
+    train::Runner runner(cfg, a_cfg, env, plane_library());
+    runner.run([](const train::IterationLog&) {});
+    std::filesystem::remove_all(cfg.run_dir);
+    return std::make_pair(runner.model().arena.values(), runner.model().amp_arena.values());
+  };
+  const auto one = weights(1, true), two = weights(2, true);
+  CHECK(two.first == one.first);
+  CHECK(two.second == one.second);
+  const auto plain1 = weights(1, false), plain2 = weights(2, false);
+  if (plain1 == plain2)
+    WARN("Eigen's threaded GEMM gave the same weights on 1 and 2 threads here: nothing to compare");
+}
+
 TEST_CASE("a corrupt or missing latest checkpoint falls back to the previous one, exactly",
           "[train][resume][threads]") {
   namespace fs = std::filesystem;

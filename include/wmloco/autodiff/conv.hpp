@@ -15,6 +15,7 @@
 #include <cstring>
 
 #include <wmloco/autodiff/tape.hpp>
+#include <wmloco/core/products.hpp>
 
 namespace wmloco::autodiff {
 
@@ -221,10 +222,10 @@ void conv2d_backward(Tape<S>& t, std::int32_t self) {
     const ConstMatMap<S> gmat(gm, rows, cout);
     if (dw) {
       im2col(s.geom, t.value(x).data() + b0 * s.geom.image(), c, patches);
-      t.grad(w).noalias() += ConstMatMap<S>(patches, rows, s.geom.patch()).transpose() * gmat;
+      core::gemm_add(t.grad(w), ConstMatMap<S>(patches, rows, s.geom.patch()).transpose(), gmat);
     }
     if (dx) {
-      MatMap<S>(patches, rows, s.geom.patch()).noalias() = gmat * wv.transpose();
+      core::gemm(MatMap<S>(patches, rows, s.geom.patch()), gmat, wv.transpose());
       col2im_add(s.geom, patches, c, t.grad(x).data() + b0 * s.geom.image());
     }
   }
@@ -254,10 +255,10 @@ void conv_transpose2d_backward(Tape<S>& t, std::int32_t self) {
     const ConstMatMap<S> pmat(patches, rows, s.geom.patch());
     if (dw) {
       columns_to_grid(t.value(x).data() + b0 * cin * grid, grid, cin, c, gm);
-      t.grad(w).noalias() += pmat.transpose() * ConstMatMap<S>(gm, rows, cin);
+      core::gemm_add(t.grad(w), pmat.transpose(), ConstMatMap<S>(gm, rows, cin));
     }
     if (dx) {
-      MatMap<S>(gm, rows, cin).noalias() = pmat * wv;
+      core::gemm(MatMap<S>(gm, rows, cin), pmat, wv);
       grid_to_columns(gm, grid, cin, c, t.grad(x).data() + b0 * cin * grid, true);
     }
   }
@@ -303,7 +304,7 @@ void conv2d_forward(const Conv2dShape& shape, const S* x, const S* w, const S* b
     const Index c = std::min(chunk, batch - b0);
     const Index rows = c * g.grid();
     detail::im2col(g, x + b0 * g.image(), c, patches);
-    MatMap<S>(gm, rows, cout).noalias() = ConstMatMap<S>(patches, rows, g.patch()) * wv;
+    core::gemm(MatMap<S>(gm, rows, cout), ConstMatMap<S>(patches, rows, g.patch()), wv);
     detail::grid_to_columns(gm, g.grid(), cout, c, y + b0 * cout * g.grid(), false);
   }
   if (b != nullptr) {
@@ -329,8 +330,7 @@ void conv_transpose2d_forward(const Conv2dShape& shape, const S* x, const S* w, 
     const Index c = std::min(chunk, batch - b0);
     const Index rows = c * g.grid();
     detail::columns_to_grid(x + b0 * cin * g.grid(), g.grid(), cin, c, gm);
-    MatMap<S>(patches, rows, g.patch()).noalias() =
-        ConstMatMap<S>(gm, rows, cin) * wv.transpose();
+    core::gemm(MatMap<S>(patches, rows, g.patch()), ConstMatMap<S>(gm, rows, cin), wv.transpose());
     detail::col2im_add(g, patches, c, y + b0 * g.image());
   }
   if (b != nullptr) {

@@ -3,6 +3,7 @@
 /// materialising a transpose), and the fused linear layer `W·X + b`.
 
 #include <wmloco/autodiff/tape.hpp>
+#include <wmloco/core/products.hpp>
 
 namespace wmloco::autodiff {
 
@@ -13,8 +14,8 @@ void matmul_backward(Tape<S>& t, std::int32_t self) {
   auto& n = t.node(self);
   const Var a{n.in[0]}, b{n.in[1]};
   const MatMap<S> g(n.grad, n.rows, n.cols);
-  if (t.requires_grad(a)) t.grad(a).noalias() += g * t.value(b).transpose();
-  if (t.requires_grad(b)) t.grad(b).noalias() += t.value(a).transpose() * g;
+  if (t.requires_grad(a)) core::gemm_add(t.grad(a), g, t.value(b).transpose());
+  if (t.requires_grad(b)) core::gemm_add(t.grad(b), t.value(a).transpose(), g);
 }
 
 // y = Aᵀ·B: dA = B·gᵀ, dB = A·g
@@ -23,8 +24,8 @@ void matmul_tn_backward(Tape<S>& t, std::int32_t self) {
   auto& n = t.node(self);
   const Var a{n.in[0]}, b{n.in[1]};
   const MatMap<S> g(n.grad, n.rows, n.cols);
-  if (t.requires_grad(a)) t.grad(a).noalias() += t.value(b) * g.transpose();
-  if (t.requires_grad(b)) t.grad(b).noalias() += t.value(a) * g;
+  if (t.requires_grad(a)) core::gemm_add(t.grad(a), t.value(b), g.transpose());
+  if (t.requires_grad(b)) core::gemm_add(t.grad(b), t.value(a), g);
 }
 
 // y = A·Bᵀ: dA = g·B, dB = gᵀ·A
@@ -33,8 +34,8 @@ void matmul_nt_backward(Tape<S>& t, std::int32_t self) {
   auto& n = t.node(self);
   const Var a{n.in[0]}, b{n.in[1]};
   const MatMap<S> g(n.grad, n.rows, n.cols);
-  if (t.requires_grad(a)) t.grad(a).noalias() += g * t.value(b);
-  if (t.requires_grad(b)) t.grad(b).noalias() += g.transpose() * t.value(a);
+  if (t.requires_grad(a)) core::gemm_add(t.grad(a), g, t.value(b));
+  if (t.requires_grad(b)) core::gemm_add(t.grad(b), g.transpose(), t.value(a));
 }
 
 template <Scalar S>
@@ -42,8 +43,8 @@ void linear_backward(Tape<S>& t, std::int32_t self) {
   auto& n = t.node(self);
   const Var w{n.in[0]}, x{n.in[1]}, b{n.in[2]};
   const MatMap<S> g(n.grad, n.rows, n.cols);
-  if (t.requires_grad(w)) t.grad(w).noalias() += g * t.value(x).transpose();
-  if (t.requires_grad(x)) t.grad(x).noalias() += t.value(w).transpose() * g;
+  if (t.requires_grad(w)) core::gemm_add(t.grad(w), g, t.value(x).transpose());
+  if (t.requires_grad(x)) core::gemm_add(t.grad(x), t.value(w).transpose(), g);
   if (b.valid() && t.requires_grad(b)) t.grad(b) += g.rowwise().sum();
 }
 
@@ -54,7 +55,7 @@ template <Scalar S>
 Var matmul(Tape<S>& t, Var a, Var b) {
   WMLOCO_CHECK_SIZE(t.rows(b), t.cols(a), "matmul: rows of B vs cols of A");
   const Var y = t.push(&detail::matmul_backward<S>, t.rows(a), t.cols(b), {a, b});
-  t.value(y).noalias() = t.value(a) * t.value(b);
+  core::gemm(t.value(y), t.value(a), t.value(b));
   return y;
 }
 
@@ -63,7 +64,7 @@ template <Scalar S>
 Var matmul_tn(Tape<S>& t, Var a, Var b) {
   WMLOCO_CHECK_SIZE(t.rows(b), t.rows(a), "matmul_tn: rows of B vs rows of A");
   const Var y = t.push(&detail::matmul_tn_backward<S>, t.cols(a), t.cols(b), {a, b});
-  t.value(y).noalias() = t.value(a).transpose() * t.value(b);
+  core::gemm(t.value(y), t.value(a).transpose(), t.value(b));
   return y;
 }
 
@@ -72,7 +73,7 @@ template <Scalar S>
 Var matmul_nt(Tape<S>& t, Var a, Var b) {
   WMLOCO_CHECK_SIZE(t.cols(b), t.cols(a), "matmul_nt: cols of B vs cols of A");
   const Var y = t.push(&detail::matmul_nt_backward<S>, t.rows(a), t.rows(b), {a, b});
-  t.value(y).noalias() = t.value(a) * t.value(b).transpose();
+  core::gemm(t.value(y), t.value(a), t.value(b).transpose());
   return y;
 }
 
@@ -88,7 +89,7 @@ Var linear(Tape<S>& t, Var w, Var x, Var b = Var{}) {
   const Var y = b.valid() ? t.push(&detail::linear_backward<S>, t.rows(w), t.cols(x), {w, x, b})
                           : t.push(&detail::linear_backward<S>, t.rows(w), t.cols(x), {w, x});
   auto out = t.value(y);
-  out.noalias() = t.value(w) * t.value(x);
+  core::gemm(out, t.value(w), t.value(x));
   if (b.valid()) out.colwise() += t.value(b).col(0);
   return y;
 }

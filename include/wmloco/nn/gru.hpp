@@ -13,6 +13,7 @@
 #include <string>
 
 #include <wmloco/autodiff/norm.hpp>
+#include <wmloco/core/products.hpp>
 #include <wmloco/nn/layer_norm.hpp>
 #include <wmloco/nn/linear.hpp>
 
@@ -70,12 +71,12 @@ void split_linear_backward(autodiff::Tape<S>& t, std::int32_t self) {
       dw.leftCols(in).noalias() += g.col(0) * t.value(x).col(0).transpose();
       dw.rightCols(d).noalias() += g.col(0) * t.value(h).col(0).transpose();
     } else {
-      dw.leftCols(in).noalias() += g * t.value(x).transpose();
-      dw.rightCols(d).noalias() += g * t.value(h).transpose();
+      core::gemm_add(dw.leftCols(in), g, t.value(x).transpose());
+      core::gemm_add(dw.rightCols(d), g, t.value(h).transpose());
     }
   }
-  if (t.requires_grad(x)) t.grad(x).noalias() += t.value(w).leftCols(in).transpose() * g;
-  if (t.requires_grad(h)) t.grad(h).noalias() += t.value(w).rightCols(d).transpose() * g;
+  if (t.requires_grad(x)) core::gemm_add(t.grad(x), t.value(w).leftCols(in).transpose(), g);
+  if (t.requires_grad(h)) core::gemm_add(t.grad(h), t.value(w).rightCols(d).transpose(), g);
 }
 
 template <Scalar S>
@@ -86,8 +87,8 @@ autodiff::Var split_linear(autodiff::Tape<S>& t, autodiff::Var w, autodiff::Var 
   WMLOCO_CHECK_SIZE(t.cols(h), t.cols(x), "GRU: h batch");
   const auto y = t.push(&split_linear_backward<S>, t.rows(w), t.cols(x), {w, x, h});
   auto out = t.value(y);
-  out.noalias() = t.value(w).leftCols(in) * t.value(x);
-  out.noalias() += t.value(w).rightCols(d) * t.value(h);
+  core::gemm(out, t.value(w).leftCols(in), t.value(x));
+  core::gemm_add(out, t.value(w).rightCols(d), t.value(h));
   return y;
 }
 
@@ -159,8 +160,8 @@ void forward(const ParamArena<S>& arena, const Gru& g, const X& x, const H& h, O
   WMLOCO_CHECK_SIZE(h.rows(), d, "GRU forward: h rows");
   auto gates = ws.gates.leftCols(batch);
   const auto w = arena.value(g.w);
-  gates.noalias() = w.leftCols(in) * x;
-  gates.noalias() += w.rightCols(d) * h;
+  core::gemm(gates, w.leftCols(in), x);
+  core::gemm_add(gates, w.rightCols(d), h);
   forward(arena, g.norm, gates, gates, ws.stats.data());
   gru_gates<S>(gates, h, h_next);
 }

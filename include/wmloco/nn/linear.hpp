@@ -4,6 +4,7 @@
 #include <string>
 
 #include <wmloco/autodiff/linalg.hpp>
+#include <wmloco/core/products.hpp>
 #include <wmloco/core/rng.hpp>
 #include <wmloco/nn/arena.hpp>
 #include <wmloco/nn/init.hpp>
@@ -51,7 +52,7 @@ void forward(const ParamArena<S>& arena, const Linear& l, const X& x, Y&& y) {
   WMLOCO_CHECK_SIZE(x.rows(), l.cfg.in, "Linear forward: x rows");
   WMLOCO_CHECK_SIZE(y.rows(), l.cfg.out, "Linear forward: y rows");
   WMLOCO_CHECK_SIZE(y.cols(), x.cols(), "Linear forward: y cols");
-  y.noalias() = arena.value(l.w) * x;
+  core::gemm(y, arena.value(l.w), x);
   if (l.b.valid()) y.colwise() += arena.value(l.b).col(0);
 }
 

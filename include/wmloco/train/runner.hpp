@@ -27,6 +27,7 @@
 #include <wmloco/agent.hpp>
 #include <wmloco/core/checksum.hpp>
 #include <wmloco/core/communicator.hpp>
+#include <wmloco/core/products.hpp>
 #include <wmloco/core/state_file.hpp>
 #include <wmloco/env/interface.hpp>
 #include <wmloco/train/log.hpp>
@@ -42,6 +43,9 @@ struct Config {
   /// Eigen GEMM threads of the agent: its batched forward in collection and the update (0: leave
   /// Eigen's setting). The env's pool idles while they run, so they may have every core.
   int gemm_threads = 0;
+  /// Bit-identical weights on any thread count (`core::DeterministicProducts`): the agent's
+  /// products in fixed blocks of single-threaded GEMMs instead of Eigen's threaded GEMM.
+  bool deterministic = false;
 };
 
 inline void validate(const Config& c) {
@@ -205,6 +209,7 @@ class Runner {
     for (Index t = 0; t < T; ++t) {
       {
         const GemmThreads scope(cfg_.gemm_threads);
+        const core::DeterministicProducts fixed(cfg_.deterministic);
         agent::act(model_, trainer_, rollout_, t, view(), actions_);
       }
       frame_ = obs_.proprio_frame;
@@ -244,6 +249,7 @@ class Runner {
     const auto t1 = clock::now();
     {
       const GemmThreads scope(cfg_.gemm_threads);
+      const core::DeterministicProducts fixed(cfg_.deterministic);
       log.update = agent::update(model_, trainer_, rollout_,
                                  model_.cfg.use_amp ? &expert_ : nullptr, env_.spec().control_dt);
     }
