@@ -69,7 +69,9 @@ void gemm(Dst&& dst, const A& a, const B& b) {
     return;
   }
   // blocks of one shape each (the last may be narrower): the same on every thread count
+#ifdef _OPENMP
 #pragma omp parallel for schedule(static) num_threads(threads)
+#endif
   for (Index k = 0; k < blocks; ++k) {
     const Index first = k * deterministic_block;
     if (by_cols) {
