@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Soak (issue #19): a training run with its resident memory sampled every minute, then the
+# growth after warm-up and the wall time per iteration over the run's first and last thirds.
+#   scripts/soak.sh [SECONDS=7200] [RUN_DIR=runs/soak] [train options ...]
+# Without train options it is the default configuration (WM-LOCO, stairs, 64 envs). Writes
+# RUN_DIR/rss.csv (unix time, RSS in kB) beside the run's log.csv. Needs build/examples/train.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds=${1:-7200}
+dir=${2:-runs/soak}
+shift $(($# < 2 ? $# : 2))
+bin=${TRAIN:-build/examples/train}
+[[ -x $bin ]] || { echo "soak: build first (cmake --build build --target train)" >&2; exit 2; }
+[[ -e $dir ]] && { echo "soak: $dir exists; remove it or name another" >&2; exit 2; }
+mkdir -p "$dir"
+"$bin" --run-dir "$dir/run" --time-budget "$seconds" --iterations 1000000 --no-eval "$@" \
+  > "$dir/train.out" 2>&1 &
+pid=$!
+echo "time,rss_kb" > "$dir/rss.csv"
+while kill -0 "$pid" 2> /dev/null; do
+  rss=$(awk '/VmRSS/ {print $2}' "/proc/$pid/status" 2> /dev/null || true)
+  [[ -n $rss ]] && echo "$(date +%s),$rss" >> "$dir/rss.csv"
+  sleep 60
+done
+wait "$pid"
+# growth after warm-up: the second sample (one minute in) against the last
+awk -F, 'NR == 3 {first = $2} NR > 1 {last = $2; n++}
+  END {if (n < 3) {print "soak: fewer than 3 samples"; exit}
+       printf "soak: %d samples, RSS %.1f MB at 1 min, %.1f MB at the end: growth %+.2f %%\n",
+              n, first / 1024, last / 1024, 100 * (last - first) / first}' "$dir/rss.csv"
+awk -F, 'NR == 1 {for (i = 1; i <= NF; i++) col[$i] = i; next}
+  {t[NR - 1] = $col["collection_s"] + $col["learning_s"]; n = NR - 1}
+  END {a = int(n / 3); s1 = s3 = 0; for (i = 1; i <= a; i++) s1 += t[i];
+       for (i = n - a + 1; i <= n; i++) s3 += t[i];
+       if (a > 0) printf "soak: %d iterations, %.2f s per iteration in the first third, %.2f in the last\n",
+                         n, s1 / a, s3 / a}' "$dir/run/log.csv"
