@@ -4,6 +4,8 @@
   gym_results.py add RESULTS RUN/result.json   append (or replace) the run's record
   gym_results.py table RESULTS                 Markdown table against CleanRL's published returns,
                                                and one benchmark JSON line per task
+  gym_results.py last100 RUNS                  openrlbenchmark's reduction, estimated from the runs'
+                                               logs (RUNS/<task>-<seed>/log.csv): see last100()
 """
 import json
 import statistics
@@ -78,10 +80,54 @@ def table(path):
         print(line)
 
 
+def last100(runs):
+    """openrlbenchmark's table value (rlops.py): per run, the mean of its last 100 logged episode
+    returns (metric_last_n_average_window = 100); then mean and np.std (ddof 0) over the runs.
+
+    Our logs keep, per update, the running mean of the last 10 episodes (train.return_window).
+    Walking back from the last update, each update stands for min(its episodes, 10) of the last
+    100. Where an update ends at least 10 episodes (Humanoid: about 15) these are disjoint
+    samples of that update's episodes and the estimate is sound; where it ends fewer (the
+    1000-step tasks: 2) the windows overlap and the figure is only indicative, marked "overlap".
+    """
+    by_task = {}
+    for log in sorted(Path(runs).glob("*/log.csv")):
+        task = log.parent.name.rsplit("-", 1)[0]
+        rows = log.read_text().splitlines()
+        header = rows[0].split(",")
+        ret, eps = header.index("mean_return"), header.index("episodes")
+        total, weighted, overlap = 0, 0.0, False
+        for row in reversed(rows[1:]):
+            v = row.split(",")
+            n = int(v[eps])
+            if n == 0:
+                continue
+            overlap |= n < 10
+            take = min(n, 10, 100 - total)
+            weighted += take * float(v[ret])
+            total += take
+            if total >= 100:
+                break
+        last10 = float(rows[-1].split(",")[ret])
+        by_task.setdefault(task, []).append((last10, weighted / total, overlap))
+    print("| task | runs | last 10 episodes (ours), mean ± std (ddof 0) | last 100 episodes "
+          "(openrlbenchmark's reduction), mean ± std (ddof 0) | CleanRL pr-424 |")
+    print("|---|---|---|---|---|")
+    for task, rs in sorted(by_task.items(), key=lambda t: (t[0] not in CLEANRL, t[0])):
+        a, b = [r[0] for r in rs], [r[1] for r in rs]
+        ref = CLEANRL.get(task)
+        note = " (overlap)" if any(r[2] for r in rs) else ""
+        print(f"| {task} | {len(rs)} | {statistics.mean(a):.1f} ± {statistics.pstdev(a):.1f} | "
+              f"{statistics.mean(b):.1f} ± {statistics.pstdev(b):.1f}{note} | "
+              f"{f'{ref[0]:.1f} ± {ref[1]:.1f}' if ref else '—'} |")
+
+
 if __name__ == "__main__":
     if len(sys.argv) == 4 and sys.argv[1] == "add":
         add(sys.argv[2], sys.argv[3])
     elif len(sys.argv) == 3 and sys.argv[1] == "table":
         table(sys.argv[2])
+    elif len(sys.argv) == 3 and sys.argv[1] == "last100":
+        last100(sys.argv[2])
     else:
         sys.exit(__doc__)
