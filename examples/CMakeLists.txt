@@ -54,6 +54,13 @@ if(BUILD_TESTING AND WMLOCO_BUILD_TESTS)
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(example.train.init_from_pretrained PROPERTIES LABELS "example"
     PASS_REGULAR_EXPRESSION "initialised from g1_flat_ppo[^\n]*\n(.|\n)*run directory: init_from_run")
+  # the inference-only policy a robot gets, exported from a shipped checkpoint, then deployed
+  add_test(NAME example.deploy.export_policy
+           COMMAND sh -c "rm -rf exported_policy && ./deploy --pretrained g1_flat_ppo \
+             --export-policy exported_policy && ./deploy --run-dir exported_policy --steps 50"
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(example.deploy.export_policy PROPERTIES LABELS "example"
+    PASS_REGULAR_EXPRESSION "wrote the inference-only policy[^\n]*\n(.|\n)*weights of exported_policy/checkpoint")
   add_test(NAME example.evaluate.pretrained_unknown_lists_shipped
            COMMAND evaluate --pretrained no_such_policy)
   set_tests_properties(example.evaluate.pretrained_unknown_lists_shipped PROPERTIES

@@ -3,10 +3,13 @@
 // tile, or the flat protocol's for a flat-ground policy); on hardware the task's observations come
 // from the robot's state estimator and depth camera, and the actions go to the joint PD
 // controllers. Prints the latency of the policy call and of the whole control step (percentiles in
-// µs, share of the 20 ms budget) and the weights.
+// µs, share of the 20 ms budget) and the weights. With --export-policy OUT it writes what the robot
+// needs instead: the inference-only policy (OUT/checkpoint/policy.*, no optimiser state) and the
+// run's configuration without this machine's paths (OUT/config.cfg) — a folder that --run-dir,
+// and models/pretrained/ as --pretrained, accept.
 //
-//   deploy [--run-dir DIR | --pretrained NAME] [--steps 500] [--config FILE] [--set key=value ...]
-//   [--smoke]
+//   deploy [--run-dir DIR | --pretrained NAME] [--steps 500] [--export-policy OUT]
+//   [--config FILE] [--set key=value ...] [--smoke]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -24,12 +27,48 @@ constexpr const char* usage =
     "deploy: the inference-only policy in a 50 Hz loop on the reference stepper, with latency\n"
     "  --run-dir DIR (a train run; without it: freshly initialised weights)\n"
     "  --pretrained NAME (a shipped policy, models/pretrained/<name>)  --steps N\n"
+    "  --export-policy OUT (write the inference-only policy and config.cfg to OUT, then exit)\n"
     "  --config FILE  --set key=value  --smoke";
 
 // nearest-rank percentile of sorted samples
 double percentile(const std::vector<double>& sorted, double p) {
   const auto k = static_cast<std::size_t>(std::ceil(p * double(sorted.size())));
   return sorted[std::min(sorted.size() - 1, k > 0 ? k - 1 : 0)];
+}
+
+// the iterations the weights in `checkpoint` were trained for (0: fresh weights)
+std::int64_t trained_iterations(const std::string& checkpoint) {
+  if (checkpoint.empty()) return 0;
+  const std::string path =
+      checkpoint + (agent::holds_policy(checkpoint) ? "/policy.json" : "/state.json");
+  return core::Json::parse(core::read_file(path, "checkpoint state"))
+      .at("iteration")
+      .as_int("iteration");
+}
+
+// OUT/checkpoint/policy.* and OUT/config.cfg (deploy's own keys and this machine's paths left out;
+// the model path too when it is the bundled G1, which every machine resolves for itself)
+void export_policy(const std::string& out, const train::Settings& s, const std::string& model_path,
+                   agent::Model<float>& model, const std::string& checkpoint) {
+  namespace fs = std::filesystem;
+  WMLOCO_REQUIRE(!fs::exists(out) || fs::is_empty(out), "--export-policy ", out,
+                 ": exists and is not empty; choose another directory or remove it");
+  std::vector<std::string> omit = {"deploy.", "train.run_dir", "init_from"};
+  std::error_code ec;
+  const auto bundled = core::data_file(examples::default_config().model);
+  if (fs::equivalent(core::data_file(model_path), bundled, ec)) omit.push_back("model");
+  const auto iterations = trained_iterations(checkpoint);
+  agent::save_policy(out + "/checkpoint", model, iterations);
+  s.save_file(out + "/config.cfg",
+              "configuration of " + (checkpoint.empty() ? std::string("fresh weights") : checkpoint) +
+                  " (" + std::to_string(iterations) + " iterations), by deploy --export-policy",
+              omit);
+  const auto size = fs::file_size(out + "/checkpoint/policy.bin");
+  std::cout << "deploy: wrote the inference-only policy to " << out << "/checkpoint ("
+            << size << " bytes";
+  if (!checkpoint.empty() && fs::exists(checkpoint + "/tensors.bin"))
+    std::cout << ", the checkpoint's tensors " << fs::file_size(checkpoint + "/tensors.bin");
+  std::cout << ") and " << out << "/config.cfg\n";
 }
 
 void print_latency(const char* what, std::vector<double> us, double budget_us) {
@@ -45,8 +84,10 @@ int run(int argc, char** argv) {
   long steps = 500;
   s.add("deploy.steps", steps, "control steps to run");
 
-  std::string pretrained;
+  std::string pretrained, export_dir;
   s.add("deploy.pretrained", pretrained, "a shipped policy (models/pretrained/<name>)");
+  s.add("deploy.export_policy", export_dir,
+        "write the inference-only policy and the run's config.cfg into this directory, then exit");
 
   // a run's resolved configuration first (the architecture must match its checkpoint)
   const auto source = examples::load_run_config(argc, argv, s);
@@ -55,7 +96,8 @@ int run(int argc, char** argv) {
   if (!examples::parse_command_line(argc, argv, s,
                                     {{"--run-dir", "train.run_dir"},
                                      {"--pretrained", "deploy.pretrained"},
-                                     {"--steps", "deploy.steps"}},
+                                     {"--steps", "deploy.steps"},
+                                     {"--export-policy", "deploy.export_policy"}},
                                     switches, {"--smoke"}, usage))
     return 0;
   examples::check_pretrained(source, c.terrain, "reference");
@@ -64,11 +106,17 @@ int run(int argc, char** argv) {
   WMLOCO_REQUIRE(steps >= 1, "deploy.steps must be >= 1, got ", steps);
 
   Eigen::setNbThreads(1);
-  examples::ReferenceRig rig(c, examples::deployment_config(c));
+  auto robot = c;  // deployment's one-thread config; `s` keeps describing the run's own
+  examples::ReferenceRig rig(robot, examples::deployment_config(robot));
   auto& task = rig.task;
 
   // the model: the run's architecture, its checkpoint's weights (or fresh ones)
-  auto model = examples::run_model(c, task.spec(), run_dir.empty() ? "" : run_dir + "/checkpoint");
+  const std::string checkpoint = run_dir.empty() ? "" : run_dir + "/checkpoint";
+  auto model = examples::run_model(c, task.spec(), checkpoint);
+  if (!export_dir.empty()) {
+    export_policy(export_dir, s, c.model, model, checkpoint);
+    return 0;
+  }
   if (!run_dir.empty()) {
     std::cout << "deploy: weights of " << run_dir << "/checkpoint\n";
   } else {

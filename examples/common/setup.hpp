@@ -208,14 +208,17 @@ auto with_backend(const RunConfig& c, F&& f) {
 }
 
 /// The model of a run: the architecture of `c.agent` with the input sizes of the env's `spec`,
-/// and the weights and normalisers of `checkpoint` (freshly initialised when it is empty). The
-/// trainer is only a vessel for the checkpoint's optimiser state, sized by the training envs.
+/// and the weights and normalisers of `checkpoint` (freshly initialised when it is empty): a
+/// training checkpoint or an inference-only policy (agent::save_policy). The trainer is only a
+/// vessel for the checkpoint's optimiser state, sized by the training envs.
 inline agent::Model<float> run_model(const RunConfig& c, const env::ObservationSpec& spec,
                                      const std::string& checkpoint) {
   auto a = c.agent;
   a.inputs = train::agent_inputs(spec, c.agent.inputs);
   auto model = agent::make_model<float>(a);
-  if (!checkpoint.empty()) {
+  if (!checkpoint.empty() && agent::holds_policy(checkpoint)) {
+    agent::load_policy(checkpoint, model);
+  } else if (!checkpoint.empty()) {
     auto trainer = agent::make_trainer(model, c.env.num_envs);
     agent::load_checkpoint(checkpoint, model, trainer);
   }

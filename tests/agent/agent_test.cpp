@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 
 #include <catch2/catch.hpp>
 
@@ -39,6 +40,15 @@ agent::Config tiny(agent::Method method) {
   c.ppo.learning_epochs = 1;
   c.ppo.mini_batches = 1;
   return c;
+}
+
+// a 3-dimensional AMP state: the procedural walk's first rows
+amp::MotionLibrary small_library() {
+  amp::MotionLibrary small;
+  small.state_size = 3;
+  small.fps = {50};
+  small.states = {amp::make_library({amp::make_walking_clip()}).states[0].topRows(3)};
+  return small;
 }
 
 struct FakeObs {
@@ -259,10 +269,7 @@ TEST_CASE("a checkpoint restores the exact training state; another architecture 
           "[agent][checkpoint]") {
   const auto dir = std::filesystem::temp_directory_path() / "wmloco_agent_checkpoint_test";
   std::filesystem::remove_all(dir);
-  amp::MotionLibrary small;
-  small.state_size = 3;
-  small.fps = {50};
-  small.states = {amp::make_library({amp::make_walking_clip()}).states[0].topRows(3)};
+  const auto small = small_library();
   auto run = [&](agent::Model<float>& m, agent::Trainer<float>& tr, int iterations,
                  std::uint64_t data_seed) {
     core::Rng rng(data_seed);
@@ -305,6 +312,70 @@ TEST_CASE("a checkpoint restores the exact training state; another architecture 
   std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("an inference-only policy acts as the checkpoint it came from, without its optimiser",
+          "[agent][checkpoint][policy]") {
+  namespace fs = std::filesystem;
+  const auto dir = fs::temp_directory_path() / "wmloco_agent_policy_test";
+  fs::remove_all(dir);
+  const auto library = small_library();
+  auto a = agent::make_model<float>(tiny(agent::Method::wmloco));
+  auto ta = agent::make_trainer(a, 4);
+  core::Rng rng(21);
+  auto r = agent::make_rollout(a, 4);
+  collect(a, ta, r, 4, rng);  // the normaliser moves in collection, the weights in the update
+  agent::update(a, ta, r, &library, 0.02);
+  agent::save_checkpoint((dir / "checkpoint").string(), a, ta);
+  const auto policy_dir = (dir / "policy").string();
+  agent::save_policy(policy_dir, a, ta.iteration);
+  CHECK(agent::holds_policy(policy_dir));
+  CHECK_FALSE(agent::holds_policy((dir / "checkpoint").string()));
+  // (Adam's two moments alone are twice the weights)
+  CHECK(2 * fs::file_size(policy_dir + "/policy.bin") <
+        fs::file_size(dir / "checkpoint" / "tensors.bin"));
+
+  // whatever acting reads is in the file: a fresh model loaded from it gives the same actions
+  auto b = agent::make_model<float>(tiny(agent::Method::wmloco));
+  CHECK(agent::load_policy(policy_dir, b) == 1);
+  CHECK(b.proprio_normalizer.count == a.proprio_normalizer.count);
+  auto act = [&](const agent::Model<float>& m) {
+    auto state = agent::make_actor_state(m, 4);
+    auto ws = agent::make_act_workspace(m, 4);
+    MatX<float> noise, value(0, 0), actions(m.cfg.inputs.action, 4);
+    core::Rng obs_rng(5);
+    for (int t = 0; t < 3; ++t) {  // through the recurrent state
+      FakeObs o(m.cfg, 4, obs_rng);
+      agent::policy_step(m, state, o.view(), noise, true, actions, value, ws);
+      state.prev_action = actions;
+    }
+    return actions;
+  };
+  const MatX<float> expected = act(a);
+  CHECK(act(b) == expected);
+  auto fresh = agent::make_model<float>(tiny(agent::Method::wmloco));
+  CHECK(act(fresh) != expected);  // (the check above can fail)
+
+  // refused, naming why, with the model untouched: another method, a resume, a flipped byte
+  auto p = agent::make_model<float>(tiny(agent::Method::ppo));
+  CHECK_THROWS_WITH(agent::load_policy(policy_dir, p), Catch::Contains("method 'wmloco'"));
+  auto tb = agent::make_trainer(b, 4);
+  CHECK_THROWS_WITH(agent::load_checkpoint(policy_dir, b, tb),
+                    Catch::Contains("inference-only policy"));
+  {
+    std::fstream f(policy_dir + "/policy.bin", std::ios::in | std::ios::out | std::ios::binary);
+    f.seekg(-5, std::ios::end);
+    char byte = 0;
+    f.read(&byte, 1);
+    byte = char(byte ^ 0x5a);
+    f.seekp(-5, std::ios::end);
+    f.write(&byte, 1);
+  }
+  auto c = agent::make_model<float>(tiny(agent::Method::wmloco));
+  const VecX<float> before = c.arena.values();
+  CHECK_THROWS_WITH(agent::load_policy(policy_dir, c), Catch::Contains("policy.bin"));
+  CHECK(c.arena.values() == before);
+  fs::remove_all(dir);
+}
+
 // ---- the slower world model (rssm.interval > 1, WMP's reading) ----------------------------------
 
 namespace {
@@ -314,14 +385,6 @@ agent::Config slower(Index interval, Index steps) {
   c.world_model.interval = interval;
   c.ppo.steps_per_env = steps;
   return c;
-}
-
-amp::MotionLibrary small_library() {
-  amp::MotionLibrary small;
-  small.state_size = 3;
-  small.fps = {50};
-  small.states = {amp::make_library({amp::make_walking_clip()}).states[0].topRows(3)};
-  return small;
 }
 
 }  // namespace

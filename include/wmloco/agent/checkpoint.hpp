@@ -16,6 +16,9 @@
 /// too, and its step counter (the world model's phase) is restored: the resumed run steps the
 /// world model on the same control steps. Checkpoints of interval 1 hold neither tensor (as
 /// before the option existed); a checkpoint without `actor_step` loads it as 0.
+///
+/// An inference-only policy (`save_policy` / `load_policy`, at the end) is the deployable part of
+/// a checkpoint: the weights and the observation normaliser.
 
 #include <filesystem>
 #include <string>
@@ -101,6 +104,11 @@ inline core::Rng::State rng_state(const core::Json& j) {
 
 }  // namespace detail
 
+/// Whether `dir` holds an inference-only policy (`save_policy`) rather than a checkpoint.
+inline bool holds_policy(const std::string& dir) {
+  return std::filesystem::exists(dir + "/policy.json");
+}
+
 /// Writes the checkpoint into `dir` (created if needed).
 template <Scalar S>
 void save_checkpoint(const std::string& dir, Model<S>& m, Trainer<S>& tr) {
@@ -131,6 +139,9 @@ void save_checkpoint(const std::string& dir, Model<S>& m, Trainer<S>& tr) {
 template <Scalar S>
 void load_checkpoint(const std::string& dir, Model<S>& m, Trainer<S>& tr) {
   const std::string json_path = dir + "/state.json";
+  WMLOCO_REQUIRE(std::filesystem::exists(json_path) || !holds_policy(dir), dir,
+                 " holds an inference-only policy (policy.json), not a checkpoint: it can be "
+                 "evaluated, deployed or trained from (--init-from), not resumed");
   const std::string text = core::read_file(json_path, "checkpoint state");
   core::verify_text(text, json_path);
   const auto j = core::Json::parse(text);
@@ -182,6 +193,70 @@ void load_checkpoint(const std::string& dir, Model<S>& m, Trainer<S>& tr) {
   tr.adam.lr = j.at("learning_rate").as_number("learning_rate");
   tr.rng.set_state(detail::rng_state(j.at("rng")));
   tr.iteration = iteration;
+}
+
+// ---- inference-only policies ---------------------------------------------------------------------
+//
+// What acting needs and nothing else: the model's weights and the observation normaliser, without
+// the optimisers' moments, the envs' recurrent state or the AMP discriminator (about a third of a
+// checkpoint). It is the file a robot gets and what models/pretrained/ ships where a checkpoint
+// would be too large. Two files, as a checkpoint: `policy.bin` (the weight-file format, the
+// iteration as its counter) and `policy.json` (format, method, iteration, normaliser count; sealed
+// like state.json). A model loaded from it acts exactly as the saved one did; a run started from it
+// (`--init-from`) begins with fresh optimiser state, as it does from a checkpoint.
+
+namespace detail {
+template <Scalar S>
+std::vector<nn::TensorView<S>> policy_tensors(Model<S>& m) {
+  std::vector<nn::TensorView<S>> v;
+  add_arena(v, "model/", m.arena);
+  add(v, "normalizer/proprio/mean", m.proprio_normalizer.mean);
+  add(v, "normalizer/proprio/var", m.proprio_normalizer.var);
+  return v;
+}
+}  // namespace detail
+
+/// Writes the inference-only policy of `m` (trained for `iteration` iterations) into `dir`.
+template <Scalar S>
+void save_policy(const std::string& dir, Model<S>& m, std::int64_t iteration) {
+  std::filesystem::create_directories(dir);
+  nn::save_tensors(dir + "/policy.bin", detail::policy_tensors(m),
+                   static_cast<std::uint64_t>(iteration));
+  auto j = core::Json::object();
+  j.set("format", "wmloco-policy v1");
+  j.set("method", name_of(m.cfg.method));
+  j.set("iteration", static_cast<long long>(iteration));
+  j.set("proprio_normalizer_count", m.proprio_normalizer.count);
+  j.set("checksum", std::string(core::seal_placeholder));
+  std::string text = j.dump(2) + "\n";
+  core::seal_text(text);
+  core::write_file_atomic(dir + "/policy.json", text);
+}
+
+/// Loads a policy written by `save_policy` into a model of the same configuration; throws
+/// `wmloco::Error` naming what differs (method, a tensor's name or shape, a checksum) before
+/// changing the model. \return the iteration it was trained for
+template <Scalar S>
+std::int64_t load_policy(const std::string& dir, Model<S>& m) {
+  const std::string json_path = dir + "/policy.json";
+  const std::string text = core::read_file(json_path, "policy");
+  core::verify_text(text, json_path);
+  const auto j = core::Json::parse(text);
+  WMLOCO_REQUIRE(j.at("format").as_string("format") == "wmloco-policy v1", json_path,
+                 ": not a wmloco-policy v1 file");
+  const auto method = j.at("method").as_string("method");
+  WMLOCO_REQUIRE(method == name_of(m.cfg.method), json_path, ": a policy of method '", method,
+                 "', but the model is '", name_of(m.cfg.method), "'");
+  Model<S> m2 = m;
+  const auto counter = nn::load_tensors(dir + "/policy.bin", detail::policy_tensors(m2));
+  const auto iteration = j.at("iteration").as_int("iteration");
+  WMLOCO_REQUIRE(static_cast<long long>(counter) == iteration, dir, ": policy.bin is of iteration ",
+                 counter, " but policy.json of ", iteration, " (an interrupted save?)");
+  m.arena = std::move(m2.arena);
+  m.proprio_normalizer = m2.proprio_normalizer;
+  m.proprio_normalizer.count =
+      j.at("proprio_normalizer_count").as_number("proprio_normalizer_count");
+  return iteration;
 }
 
 }  // namespace wmloco::agent

@@ -107,20 +107,29 @@ class Settings {
       }
     }
   }
-  /// Writes `comment` (a '#' line), `dump()` and a CRC-32C seal line to `path` atomically.
-  void save_file(const std::string& path, const std::string& comment) const {
-    std::string text = "# " + comment + "\n" + dump() + "# " + std::string(core::seal_placeholder) +
+  /// Writes `comment` (a '#' line), `dump(omit)` and a CRC-32C seal line to `path` atomically.
+  void save_file(const std::string& path, const std::string& comment,
+                 const std::vector<std::string>& omit = {}) const {
+    std::string text = "# " + comment + "\n" + dump(omit) + "# " +
+                       std::string(core::seal_placeholder) +
                        " (the checksum of this file: edit it, and delete this line)\n";
     core::seal_text(text);
     core::write_file_atomic(path, text);
   }
-  /// The resolved configuration: every key with its value, then the forwarded assignments.
-  std::string dump() const {
+  /// The resolved configuration: every key with its value, then the forwarded assignments;
+  /// keys that start with one of `omit` are left out (a program's own keys, machine paths).
+  std::string dump(const std::vector<std::string>& omit = {}) const {
+    const auto kept = [&](const std::string& key) {
+      for (const auto& o : omit)
+        if (key.rfind(o, 0) == 0) return false;
+      return true;
+    };
     std::string out;
-    for (const auto& [k, e] : entries_) out += k + " = " + e.get() + "\n";
+    for (const auto& [k, e] : entries_)
+      if (kept(k)) out += k + " = " + e.get() + "\n";
     for (const auto& f : forwarded_) {
       const auto eq = f.find('=');
-      out += f.substr(0, eq) + " = " + f.substr(eq + 1) + "\n";
+      if (kept(f.substr(0, eq))) out += f.substr(0, eq) + " = " + f.substr(eq + 1) + "\n";
     }
     return out;
   }
