@@ -158,8 +158,11 @@ int run(int argc, char** argv) {
       terrain_choice == "run" ? (c.terrain == "mixed" ? "all" : c.terrain) : terrain_choice);
   const auto tiers = tiers_of(tier_choice);
 
-  WMLOCO_REQUIRE(smoke || std::filesystem::exists(checkpoint + "/state.json"), "no checkpoint in '",
-                 checkpoint, "' (train writes it every train.save_interval iterations)");
+  WMLOCO_REQUIRE(smoke || std::filesystem::exists(checkpoint + "/state.json") ||
+                     agent::holds_policy(checkpoint),
+                 "no checkpoint in '", checkpoint,
+                 "' (train writes it every train.save_interval iterations; deploy --export-policy "
+                 "an inference-only policy)");
   if (flat_run || terrain_choice == "flat") {
     eval::ProtocolConfig flat = eval::flat_protocol();
     flat.episodes = protocol.episodes;
