@@ -102,6 +102,21 @@ inline core::Rng::State rng_state(const core::Json& j) {
   return s;
 }
 
+// The sealed JSON of a checkpoint or a policy (`kind`), checked: its seal, its format
+// ("wmloco-<kind> v1") and that it was written for a model of `method`.
+inline core::Json read_state(const std::string& path, const std::string& kind,
+                             const std::string& method) {
+  const std::string text = core::read_file(path, kind + " state");
+  core::verify_text(text, path);
+  auto j = core::Json::parse(text);
+  const std::string format = "wmloco-" + kind + " v1";
+  WMLOCO_REQUIRE(j.at("format").as_string("format") == format, path, ": not a ", format, " file");
+  const auto found = j.at("method").as_string("method");
+  WMLOCO_REQUIRE(found == method, path, ": a ", kind, " of method '", found,
+                 "', but the model is '", method, "'");
+  return j;
+}
+
 }  // namespace detail
 
 /// Whether `dir` holds an inference-only policy (`save_policy`) rather than a checkpoint.
@@ -142,14 +157,7 @@ void load_checkpoint(const std::string& dir, Model<S>& m, Trainer<S>& tr) {
   WMLOCO_REQUIRE(std::filesystem::exists(json_path) || !holds_policy(dir), dir,
                  " holds an inference-only policy (policy.json), not a checkpoint: it can be "
                  "evaluated, deployed or trained from (--init-from), not resumed");
-  const std::string text = core::read_file(json_path, "checkpoint state");
-  core::verify_text(text, json_path);
-  const auto j = core::Json::parse(text);
-  WMLOCO_REQUIRE(j.at("format").as_string("format") == "wmloco-checkpoint v1", json_path,
-                 ": not a wmloco-checkpoint v1 file");
-  const auto method = j.at("method").as_string("method");
-  WMLOCO_REQUIRE(method == name_of(m.cfg.method), json_path, ": a checkpoint of method '", method,
-                 "', but the model is '", name_of(m.cfg.method), "'");
+  const auto j = detail::read_state(json_path, "checkpoint", name_of(m.cfg.method));
   // read the tensors into copies first, so a mismatch leaves the model untouched
   Model<S> m2 = m;
   Trainer<S> tr2;
@@ -239,14 +247,7 @@ void save_policy(const std::string& dir, Model<S>& m, std::int64_t iteration) {
 template <Scalar S>
 std::int64_t load_policy(const std::string& dir, Model<S>& m) {
   const std::string json_path = dir + "/policy.json";
-  const std::string text = core::read_file(json_path, "policy");
-  core::verify_text(text, json_path);
-  const auto j = core::Json::parse(text);
-  WMLOCO_REQUIRE(j.at("format").as_string("format") == "wmloco-policy v1", json_path,
-                 ": not a wmloco-policy v1 file");
-  const auto method = j.at("method").as_string("method");
-  WMLOCO_REQUIRE(method == name_of(m.cfg.method), json_path, ": a policy of method '", method,
-                 "', but the model is '", name_of(m.cfg.method), "'");
+  const auto j = detail::read_state(json_path, "policy", name_of(m.cfg.method));
   Model<S> m2 = m;
   const auto counter = nn::load_tensors(dir + "/policy.bin", detail::policy_tensors(m2));
   const auto iteration = j.at("iteration").as_int("iteration");
