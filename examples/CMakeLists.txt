@@ -55,14 +55,14 @@ if(BUILD_TESTING AND WMLOCO_BUILD_TESTS)
   set_tests_properties(example.train.init_from_pretrained PROPERTIES LABELS "example"
     PASS_REGULAR_EXPRESSION "initialised from g1_flat_ppo[^\n]*\n(.|\n)*run directory: init_from_run")
   # the shipped depth policy (inference-only) through the paper's protocol, one Easy cell: it
-  # still crosses (20 % here; a build that broke its loading or sensing gives 0 of 50, which at
-  # p = 0.2 happens by chance with probability 1e-5)
+  # still crosses at least half (80 % here; another build's trajectories differ, but at p = 0.8
+  # fewer than 25 of 50 happen by chance with probability 1e-6 — a broken load or sensor does)
   add_test(NAME example.evaluate.pretrained_g1_stairs_ppo
            COMMAND evaluate --pretrained g1_stairs_ppo --terrain stairs --tier easy
              --out pretrained_g1_stairs_ppo
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(example.evaluate.pretrained_g1_stairs_ppo PROPERTIES LABELS "example"
-    PASS_REGULAR_EXPRESSION "\\| stairs \\| Easy \\| [1-9][0-9]*\\.[0-9] % \\[")
+    PASS_REGULAR_EXPRESSION "\\| stairs \\| Easy \\| ([5-9][0-9]|100)\\.[0-9] % \\[")
   # the inference-only policy a robot gets, exported from a shipped checkpoint, then deployed
   add_test(NAME example.deploy.export_policy
            COMMAND sh -c "rm -rf exported_policy && ./deploy --pretrained g1_flat_ppo \
