@@ -2,14 +2,14 @@
 // (as train would), collects one rollout, then, from that same state, runs the update several
 // ways and measures the KL of the updated policy to the collection policy over the whole
 // rollout:
-//   - as configured, without the value loss, without the entropy bonus, and at fixed learning
-//     rates (the adaptive schedule off);
+//   - as configured, without the value loss, without the entropy bonus, without the world-model
+//     loss (WM-LOCO), and at fixed learning rates (the adaptive schedule off);
 //   - per parameter group: the configured update's change applied to one group's tensors only
 //     (a first-order split of the KL between the encoders, the actor's layers and the log-std).
 // Prints Markdown tables; nothing is written.
 //
 //   update_probe [--config FILE|NAME] [--set key=value ...] [--warmup K] [--seed S]
-//                [--threads T] [--smoke]
+//                [--threads T] [--smoke]      (--set init_from=RUN_DIR|NAME: a trained policy)
 #include <cstdio>
 #include <filesystem>
 #include <functional>
@@ -56,6 +56,10 @@ int run(int argc, char** argv) {
   if (tc.gemm_threads == 0) tc.gemm_threads = c.env.threads;
   examples::ReferenceRig rig(c, c.env);
   train::Runner runner(tc, c.agent, rig.task, examples::load_motion(c));
+  if (!c.init_from.empty()) {  // probe a trained policy (its run directory or a shipped name)
+    agent::warm_start(examples::source_model(c.init_from), runner.model());
+    std::printf("initialised from %s\n", c.init_from.c_str());
+  }
   for (int k = 0; k < warmup; ++k) {
     const auto log = runner.step();
     std::printf("warm-up %d/%d: return %.3f, length %.0f, lr %.2e, KL %.4f, std %.3f\n", k + 1,
@@ -81,18 +85,24 @@ int run(int argc, char** argv) {
 
   struct Variant {
     std::string name;
-    std::function<void(ppo::Config&, agent::Trainer<float>&)> change;
+    std::function<void(agent::Config&, agent::Trainer<float>&)> change;
   };
   const double lr0 = runner.trainer().adam.lr;
   std::vector<Variant> variants = {
-      {"as configured", [](ppo::Config&, agent::Trainer<float>&) {}},
-      {"no value loss", [](ppo::Config& p, agent::Trainer<float>&) { p.value_loss_coef = 0; }},
-      {"no entropy bonus", [](ppo::Config& p, agent::Trainer<float>&) { p.entropy_coef = 0; }},
+      {"as configured", [](agent::Config&, agent::Trainer<float>&) {}},
+      {"no value loss",
+       [](agent::Config& a, agent::Trainer<float>&) { a.ppo.value_loss_coef = 0; }},
+      {"no entropy bonus",
+       [](agent::Config& a, agent::Trainer<float>&) { a.ppo.entropy_coef = 0; }},
   };
+  if (base_model.cfg.has_world_model())
+    variants.push_back({"no world-model loss", [](agent::Config& a, agent::Trainer<float>&) {
+                          a.world_model_coef = 0;
+                        }});
   for (const double lr : {1e-5, 1e-4, 3e-4, 1e-3})
     variants.push_back({"fixed lr " + std::to_string(lr).substr(0, 7),
-                        [lr](ppo::Config& p, agent::Trainer<float>& tr) {
-                          p.schedule_adaptive = false;
+                        [lr](agent::Config& a, agent::Trainer<float>& tr) {
+                          a.ppo.schedule_adaptive = false;
                           tr.adam.lr = lr;
                         }});
 
@@ -105,7 +115,7 @@ int run(int argc, char** argv) {
   for (const auto& v : variants) {
     auto m = base_model;
     auto tr = restore(m);
-    v.change(m.cfg.ppo, tr);
+    v.change(m.cfg, tr);
     const auto u = agent::update(m, tr, runner.rollout(), expert, dt);
     std::printf("| %s | %.5f | %.5f | %.2e | %.4f |\n", v.name.c_str(),
                 agent::rollout_kl(m, rollout, tape), u.kl, u.learning_rate, u.action_std);
