@@ -54,6 +54,23 @@ if(BUILD_TESTING AND WMLOCO_BUILD_TESTS)
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(example.train.init_from_pretrained PROPERTIES LABELS "example"
     PASS_REGULAR_EXPRESSION "initialised from g1_flat_ppo[^\n]*\n(.|\n)*run directory: init_from_run")
+  # a resume continues with the configuration of the last one: an override given to one resume
+  # (here the entropy bonus) holds in the next resume without being passed again
+  set(tiny_run --envs 4 --threads 1 --no-eval --set ppo.steps_per_env=4 --set ppo.mini_batches=2
+      --set ppo.learning_epochs=1 --set env.terrain.rows=2 --set rssm.deter=32
+      --set rssm.hidden=32)
+  list(JOIN tiny_run " " tiny_run)
+  add_test(NAME example.train.resume_keeps_overrides
+           COMMAND sh -c "rm -rf resume_overrides && \
+             ./train ${tiny_run} --iterations 1 --run-dir resume_overrides && \
+             ./train ${tiny_run} --iterations 2 --run-dir resume_overrides --resume \
+               --set ppo.entropy_coef=0.25 && \
+             ./train ${tiny_run} --iterations 3 --run-dir resume_overrides --resume && \
+             grep -x 'ppo.entropy_coef = 0.01' resume_overrides/config.cfg && \
+             grep -x 'ppo.entropy_coef = 0.25' resume_overrides/config.resumed.cfg && \
+             grep -x 'train.iterations = 3' resume_overrides/config.resumed.cfg"
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(example.train.resume_keeps_overrides PROPERTIES LABELS "example")
   # the shipped depth policy (inference-only) through the paper's protocol, one Easy cell: it
   # still crosses at least half (80 % here; another build's trajectories differ, but at p = 0.8
   # fewer than 25 of 50 happen by chance with probability 1e-6 — a broken load or sensor does)

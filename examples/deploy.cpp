@@ -36,16 +36,6 @@ double percentile(const std::vector<double>& sorted, double p) {
   return sorted[std::min(sorted.size() - 1, k > 0 ? k - 1 : 0)];
 }
 
-// the iterations the weights in `checkpoint` were trained for (0: fresh weights)
-std::int64_t trained_iterations(const std::string& checkpoint) {
-  if (checkpoint.empty()) return 0;
-  const std::string path =
-      checkpoint + (agent::holds_policy(checkpoint) ? "/policy.json" : "/state.json");
-  return core::Json::parse(core::read_file(path, "checkpoint state"))
-      .at("iteration")
-      .as_int("iteration");
-}
-
 // OUT/checkpoint/policy.* and OUT/config.cfg (deploy's own keys and this machine's paths left out;
 // the model path too when it is the bundled G1, which every machine resolves for itself)
 void export_policy(const std::string& out, const train::Settings& s, const std::string& model_path,
@@ -57,7 +47,9 @@ void export_policy(const std::string& out, const train::Settings& s, const std::
   std::error_code ec;
   const auto bundled = core::data_file(examples::default_config().model);
   if (fs::equivalent(core::data_file(model_path), bundled, ec)) omit.push_back("model");
-  const auto iterations = trained_iterations(checkpoint);
+  const auto iterations =
+      checkpoint.empty() ? std::int64_t{0}  // fresh weights
+                         : agent::trained_iterations(checkpoint, agent::name_of(model.cfg.method));
   agent::save_policy(out + "/checkpoint", model, iterations);
   s.save_file(out + "/config.cfg",
               "configuration of " + (checkpoint.empty() ? std::string("fresh weights") : checkpoint) +
@@ -106,8 +98,7 @@ int run(int argc, char** argv) {
   WMLOCO_REQUIRE(steps >= 1, "deploy.steps must be >= 1, got ", steps);
 
   Eigen::setNbThreads(1);
-  auto robot = c;  // deployment's one-thread config; `s` keeps describing the run's own
-  examples::ReferenceRig rig(robot, examples::deployment_config(robot));
+  examples::ReferenceRig rig(c, examples::deployment_config(c));
   auto& task = rig.task;
 
   // the model: the run's architecture, its checkpoint's weights (or fresh ones)

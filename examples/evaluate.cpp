@@ -158,8 +158,7 @@ int run(int argc, char** argv) {
       terrain_choice == "run" ? (c.terrain == "mixed" ? "all" : c.terrain) : terrain_choice);
   const auto tiers = tiers_of(tier_choice);
 
-  WMLOCO_REQUIRE(smoke || std::filesystem::exists(checkpoint + "/state.json") ||
-                     agent::holds_policy(checkpoint),
+  WMLOCO_REQUIRE(smoke || agent::holds_checkpoint(checkpoint) || agent::holds_policy(checkpoint),
                  "no checkpoint in '", checkpoint,
                  "' (train writes it every train.save_interval iterations; deploy --export-policy "
                  "an inference-only policy)");

@@ -134,15 +134,9 @@ std::string fixed(double v) {
 }
 
 template <class Sim>
-int view(examples::RunConfig& c, const std::string& dir, const std::string& out_dir, double seconds,
-         int fps, sensors::SceneViewConfig vc, bool smoke) {
-  env::Config e = c.terrain == "flat"
-                      ? env::flat_evaluation_config(c.env, c.env.seed)
-                      : env::evaluation_config(terrain::Tier::easy, examples::eval_class(c.terrain),
-                                               c.env, c.env.seed);
-  e.num_envs = 1;
-  e.threads = 1;
-  c.sim_threads = 1;
+int view(const examples::RunConfig& c, const std::string& dir, const std::string& out_dir,
+         double seconds, int fps, sensors::SceneViewConfig vc, bool smoke) {
+  const env::Config e = examples::deployment_config(c);
   examples::Rig<Sim> rig(c, e);
   const std::string checkpoint = dir + "/checkpoint";
   if (smoke) examples::save_fresh_checkpoint(c, rig.task.spec(), checkpoint);

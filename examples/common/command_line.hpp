@@ -153,9 +153,16 @@ struct PolicySource {
   std::string pretrained;  ///< the shipped policy's name ("" for a run directory)
 };
 
+/// The configuration a run's checkpoint was last trained with: `dir`/config.resumed.cfg when the
+/// run was resumed (its --set overrides included), else `dir`/config.cfg.
+inline std::string run_config_file(const std::string& dir) {
+  const std::string resumed = dir + "/config.resumed.cfg";
+  return std::filesystem::exists(resumed) ? resumed : dir + "/config.cfg";
+}
+
 /// A train run's saved configuration, loaded before the command line is applied so that the
 /// command line overrides it: with `--run-dir DIR` or `--pretrained NAME` (and no --smoke, which
-/// makes its own run), loads the run's config.cfg into `s`; a DIR without one needs
+/// makes its own run), loads the run's `run_config_file` into `s`; a DIR without one needs
 /// `--config FILE` with the run's settings.
 inline PolicySource load_run_config(int argc, char** argv, train::Settings& s) {
   if (on_command_line(argc, argv, "--smoke")) return {};
@@ -173,7 +180,7 @@ inline PolicySource load_run_config(int argc, char** argv, train::Settings& s) {
   if (src.dir.empty()) return src;
   WMLOCO_REQUIRE(std::filesystem::is_directory(src.dir), "run directory '", src.dir,
                  "' does not exist");
-  const std::string cfg = src.dir + "/config.cfg";
+  const std::string cfg = run_config_file(src.dir);
   if (std::filesystem::exists(cfg))
     s.load_file(cfg);
   else

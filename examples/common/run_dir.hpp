@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include <wmloco/agent/checkpoint.hpp>
 #include <wmloco/core/file.hpp>
 #include <wmloco/core/image.hpp>
 #include <wmloco/train/log.hpp>
@@ -24,8 +25,8 @@ namespace wmloco::examples {
 /// writes the resolved settings into it (config.cfg; config.resumed.cfg when resuming).
 inline void open_run_dir(const std::string& dir, bool resume, const train::Settings& s) {
   if (resume)
-    WMLOCO_REQUIRE(std::filesystem::exists(dir + "/checkpoint/state.json") ||
-                       std::filesystem::exists(dir + "/checkpoint.prev/state.json"),
+    WMLOCO_REQUIRE(agent::holds_checkpoint(dir + "/checkpoint") ||
+                       agent::holds_checkpoint(dir + "/checkpoint.prev"),
                    "--resume: no checkpoint in '", dir, "/checkpoint'");
   else
     WMLOCO_REQUIRE(!std::filesystem::exists(dir), "run directory '", dir,

@@ -159,9 +159,11 @@ inline const sim::G1& load_robot(const std::string& path) {
   return *robot;
 }
 
-/// Physics threads: env.sim_threads, or the envs' worker threads when it is 0.
+/// Physics threads: env.sim_threads, or the envs' worker threads when it is 0; never more than
+/// the envs, which are what the threads share out.
 inline int sim_threads(const RunConfig& c, const env::Config& e) {
-  return c.sim_threads > 0 ? c.sim_threads : e.threads;
+  const int threads = c.sim_threads > 0 ? c.sim_threads : e.threads;
+  return static_cast<int>(std::min<Index>(threads, std::max<Index>(e.num_envs, 1)));
 }
 
 /// The simulator of type `Sim` for the envs of `e`: the G1 of `c.model`, 4 physics steps of
@@ -234,7 +236,7 @@ inline agent::Model<float> source_model(const std::string& dir_or_name) {
                                                  : pretrained_dir(dir_or_name, "--init-from");
   auto c = default_config();
   auto s = make_settings(c);
-  s.load_file(dir + "/config.cfg");
+  s.load_file(run_config_file(dir));
   resolve_terrain(c);
   env::Config e = c.env;
   e.num_envs = 1;
@@ -253,16 +255,15 @@ inline void save_fresh_checkpoint(const RunConfig& c, const env::ObservationSpec
 }
 
 /// One robot as deployment runs it, one thread for everything (the robot's computer runs the loop
-/// alone): the flat protocol's env for a flat-ground policy, else an Easy stairs tile of the
-/// evaluation configuration.
-inline env::Config deployment_config(RunConfig& c) {
+/// alone): the flat protocol's env for a flat-ground policy, else an Easy tile of the evaluation
+/// configuration, of the class the run trained on (`eval_class`).
+inline env::Config deployment_config(const RunConfig& c) {
   env::Config e = c.terrain == "flat"
                       ? env::flat_evaluation_config(c.env, c.env.seed)
-                      : env::evaluation_config(terrain::Tier::easy, terrain::TerrainClass::stairs,
-                                               c.env, c.env.seed);
+                      : env::evaluation_config(terrain::Tier::easy, eval_class(c.terrain), c.env,
+                                               c.env.seed);
   e.num_envs = 1;
   e.threads = 1;
-  c.sim_threads = 1;
   return e;
 }
 

@@ -124,6 +124,19 @@ inline bool holds_policy(const std::string& dir) {
   return std::filesystem::exists(dir + "/policy.json");
 }
 
+/// Whether `dir` holds a checkpoint (`save_checkpoint`).
+inline bool holds_checkpoint(const std::string& dir) {
+  return std::filesystem::exists(dir + "/state.json");
+}
+
+/// The iterations the weights in `dir` (a checkpoint or an inference-only policy of `method`)
+/// were trained for, read from its sealed state file and checked as loading checks it.
+inline std::int64_t trained_iterations(const std::string& dir, const std::string& method) {
+  const auto j = holds_policy(dir) ? detail::read_state(dir + "/policy.json", "policy", method)
+                                   : detail::read_state(dir + "/state.json", "checkpoint", method);
+  return j.at("iteration").as_int("iteration");
+}
+
 /// Writes the checkpoint into `dir` (created if needed).
 template <Scalar S>
 void save_checkpoint(const std::string& dir, Model<S>& m, Trainer<S>& tr) {
