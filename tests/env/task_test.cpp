@@ -299,17 +299,25 @@ TEST_CASE("terminations: the sim's blow-up flag ends the episode", "[env]") {
 namespace {
 
 // the reference sim whose torque read-back of env 1 can be replaced: by 1e200 (finite, but its
-// square overflows in the torque penalty) or by NaN (a broken read-back)
+// square overflows in the torque penalty) or by NaN (a broken read-back); and whose joint
+// velocity of env 1 can read 1e41 (finite in double, beyond float's range)
 struct TamperedSim : sim::ReferenceSim {
   using sim::ReferenceSim::ReferenceSim;
   double env1_torque = 0;
   bool tamper = false;
-  MatX<double> torque;
+  bool beyond_float = false;
+  MatX<double> torque, velocity;
   const MatX<double>& joint_torque() const {
     auto& t = const_cast<MatX<double>&>(torque);
     t = sim::ReferenceSim::joint_torque();
     if (tamper) t(0, 1) = env1_torque;
     return t;
+  }
+  const MatX<double>& joint_vel() const {
+    auto& v = const_cast<MatX<double>&>(velocity);
+    v = sim::ReferenceSim::joint_vel();
+    if (beyond_float) v(0, 1) = 1e41;
+    return v;
   }
 };
 static_assert(env::RobotSim<TamperedSim>);
@@ -364,6 +372,24 @@ TEST_CASE("numerical faults: a non-finite action or read-back stops the step, sa
   r.sim.tamper = true;
   r.sim.env1_torque = std::numeric_limits<double>::infinity();
   CHECK_THROWS_WITH(r.step(), Catch::Contains("read-back joint_torque of env 1 is not finite"));
+}
+
+TEST_CASE("numerical faults: a non-finite observation of finite read-backs stops, saying where",
+          "[env][faults]") {
+  // the float observations the agent trains on: a finite double read-back beyond float's range
+  // becomes infinite there (the rewards, in double, stay finite)
+  env::Config c = small_config(2);
+  TamperedSim sim(g1(), sim::ReferenceSimConfig{c.num_envs, 4, 1});
+  env::LocomotionTask<TamperedSim, float> task(c, sim);
+  env::Observations<float> obs;
+  env::StepInfo<float> info;
+  task.reset_all(obs);
+  const MatX<float> still = MatX<float>::Zero(12, 2);
+  task.step(still, obs, info);
+  REQUIRE(obs.proprio.allFinite());
+  sim.beyond_float = true;
+  CHECK_THROWS_WITH(task.step(still, obs, info),
+                    Catch::Contains("the observation proprio of env 1 is not finite (row 12"));
 }
 
 TEST_CASE("curriculum: up on good scores, down on poor ones", "[env]") {

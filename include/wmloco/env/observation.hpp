@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <numbers>
 #include <span>
+#include <utility>
 
 #include <wmloco/core/eigen.hpp>
 #include <wmloco/core/geometry.hpp>
@@ -163,6 +164,26 @@ void assemble_observations(const TaskModel& m, TaskState& s, TaskWorkspace& ws, 
     obs.proprio_frame.middleCols(begin, count) =
         s.history.frame(0).middleCols(begin, count).template cast<S>();
   });
+}
+
+/// The observations are functions of the checked read-backs and the terrain, yet can still be
+/// non-finite: a finite double read-back beyond float's range is infinite in float observations.
+/// Such a value would reach the policy, so it stops the run naming the group, the env and the row.
+template <Scalar S>
+void require_finite_observations(const Observations<S>& obs) {
+  const std::pair<const char*, const MatX<S>*> groups[] = {
+      {"proprio", &obs.proprio},       {"depth", &obs.depth},
+      {"command", &obs.command},       {"privileged", &obs.privileged},
+      {"amp_state", &obs.amp_state}};  // proprio_frame is proprio's newest frame
+  for (const auto& [name, m] : groups) {
+    if (m->allFinite()) continue;
+    for (Index e = 0; e < m->cols(); ++e)
+      for (Index r = 0; r < m->rows(); ++r)
+        WMLOCO_REQUIRE(std::isfinite((*m)(r, e)), "LocomotionTask: the observation ", name,
+                       " of env ", e, " is not finite (row ", r, ": ", (*m)(r, e),
+                       "), though the simulator's read-backs were: a quantity derived from "
+                       "them is not, or does not fit the observation's scalar type");
+  }
 }
 
 }  // namespace wmloco::env

@@ -191,6 +191,7 @@ class LocomotionTask {
     render_depth(model_, state_, ws_, *pool_);
     t0 = lap(t0, stats_.depth);
     assemble_observations(model_, state_, ws_, sim_, *pool_, obs);
+    require_finite_observations(obs);
     lap(t0, stats_.observations);
   }
 

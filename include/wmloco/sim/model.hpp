@@ -199,7 +199,9 @@ struct Data {
     implicit_damping = VecX<double>::Zero(nv);
     rhs = VecX<double>::Zero(nv);
     v_free = VecX<double>::Zero(nv);
-    llt = Eigen::LLT<MatX<double>>(nv);
+    // sized by factoring the identity, which also sets its status: Eigen leaves an unfactored
+    // LLT's status uninitialised, and copying one (as this assignment and a Data copy do) reads it
+    llt.compute(MatX<double>::Identity(nv, nv));
     aba_inertia.assign(nb, Mat6::Zero());
     aba_bias.assign(nb, Vec6::Zero());
     aba_c.assign(nb, Vec6::Zero());
