@@ -1,10 +1,10 @@
 // The inference-only agent in a 50 Hz control loop: the path a user copies onto the robot. Here
-// the robot is the reference stepper (1 env, the evaluation configuration on an easy-stairs
-// tile, or the flat protocol's for a flat-ground policy); on hardware the task's observations come
-// from the robot's state estimator and depth camera, and the actions go to the joint PD
-// controllers. Prints the latency of the policy call and of the whole control step (percentiles in
-// µs, share of the 20 ms budget) and the weights. With --export-policy OUT it writes what the robot
-// needs instead: the inference-only policy (OUT/checkpoint/policy.*, no optimiser state) and the
+// the robot is the reference stepper (1 env, the evaluation configuration on an Easy tile of the
+// run's terrain class, or the flat protocol's for a flat-ground policy); on hardware the task's
+// observations come from the robot's state estimator and depth camera, and the actions go to the
+// joint PD controllers. Prints the latency of the policy call and of the whole control step
+// (percentiles in µs, share of the 20 ms budget) and the weights. With --export-policy OUT it
+// writes what the robot needs instead: the inference-only policy (OUT/checkpoint/policy.*, no optimiser state) and the
 // run's configuration without this machine's paths (OUT/config.cfg) — a folder that --run-dir,
 // and models/pretrained/ as --pretrained, accept.
 //
