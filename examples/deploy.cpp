@@ -4,9 +4,9 @@
 // observations come from the robot's state estimator and depth camera, and the actions go to the
 // joint PD controllers. Prints the latency of the policy call and of the whole control step
 // (percentiles in µs, share of the 20 ms budget) and the weights. With --export-policy OUT it
-// writes what the robot needs instead: the inference-only policy (OUT/checkpoint/policy.*, no optimiser state) and the
-// run's configuration without this machine's paths (OUT/config.cfg) — a folder that --run-dir,
-// and models/pretrained/ as --pretrained, accept.
+// writes what the robot needs instead: the inference-only policy (OUT/checkpoint/policy.*, no
+// optimiser state) and the run's configuration without this machine's paths (OUT/config.cfg) —
+// a folder that --run-dir, and models/pretrained/ as --pretrained, accept.
 //
 //   deploy [--run-dir DIR | --pretrained NAME] [--steps 500] [--export-policy OUT]
 //   [--config FILE] [--set key=value ...] [--smoke]
