@@ -45,21 +45,20 @@ if(BUILD_TESTING AND WMLOCO_BUILD_TESTS)
            COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/crash_safety.sh 3 ${PROJECT_BINARY_DIR} small)
   set_tests_properties(example.train.crash_safety PROPERTIES LABELS "example"
     PASS_REGULAR_EXPRESSION "final weights exact")
+  # train runs of seconds: 4 envs × 4 steps, one epoch, a small world model
+  set(tiny_run --envs 4 --threads 1 --no-eval --set ppo.steps_per_env=4 --set ppo.mini_batches=2
+      --set ppo.learning_epochs=1 --set env.terrain.rows=2 --set rssm.deter=32
+      --set rssm.hidden=32)
+  list(JOIN tiny_run " " tiny_run)
   # stairs WM-LOCO with depth, started from the blind flat walker: one short iteration
   add_test(NAME example.train.init_from_pretrained
            COMMAND sh -c "rm -rf init_from_run && ./train --config stairs --init-from g1_flat_ppo \
-             --envs 4 --threads 1 --iterations 1 --run-dir init_from_run --no-eval \
-             --set ppo.steps_per_env=4 --set ppo.mini_batches=2 --set ppo.learning_epochs=1 \
-             --set env.terrain.rows=2 --set rssm.deter=32 --set rssm.hidden=32"
+             ${tiny_run} --iterations 1 --run-dir init_from_run"
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(example.train.init_from_pretrained PROPERTIES LABELS "example"
     PASS_REGULAR_EXPRESSION "initialised from g1_flat_ppo[^\n]*\n(.|\n)*run directory: init_from_run")
   # a resume continues with the configuration of the last one: an override given to one resume
   # (here the entropy bonus) holds in the next resume without being passed again
-  set(tiny_run --envs 4 --threads 1 --no-eval --set ppo.steps_per_env=4 --set ppo.mini_batches=2
-      --set ppo.learning_epochs=1 --set env.terrain.rows=2 --set rssm.deter=32
-      --set rssm.hidden=32)
-  list(JOIN tiny_run " " tiny_run)
   add_test(NAME example.train.resume_keeps_overrides
            COMMAND sh -c "rm -rf resume_overrides && \
              ./train ${tiny_run} --iterations 1 --run-dir resume_overrides && \

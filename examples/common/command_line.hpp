@@ -195,7 +195,7 @@ inline PolicySource load_run_config(int argc, char** argv, train::Settings& s) {
 inline void check_pretrained(const PolicySource& src, const std::string& terrain,
                              const std::string& backend) {
   if (src.pretrained.empty()) return;
-  const std::string cfg = src.dir + "/config.cfg";
+  const std::string cfg = run_config_file(src.dir);
   const std::string trained_terrain = setting_in_file(cfg, "terrain");
   WMLOCO_REQUIRE(terrain == trained_terrain, "--pretrained ", src.pretrained,
                  ": trained with terrain = ", trained_terrain, ", asked for terrain = ", terrain,

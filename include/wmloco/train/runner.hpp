@@ -176,7 +176,7 @@ class Runner {
       load_from(dir);
       return dir;
     } catch (const Error& e) {
-      if (!std::filesystem::exists(prev + "/state.json")) throw;
+      if (!agent::holds_checkpoint(prev)) throw;
       std::cerr << "warning: checkpoint '" << dir << "' cannot be restored (" << e.what()
                 << "); restoring the previous one, '" << prev << "'\n";
     }
@@ -288,7 +288,7 @@ class Runner {
 
  private:
   void load_from(const std::string& dir) {
-    WMLOCO_REQUIRE(std::filesystem::exists(dir + "/state.json"), "no checkpoint in '", dir, "'");
+    WMLOCO_REQUIRE(agent::holds_checkpoint(dir), "no checkpoint in '", dir, "'");
     int saved_ranks = 1;
     if (std::filesystem::exists(dir + "/ranks.txt")) {
       std::istringstream in(core::read_file(dir + "/ranks.txt", "checkpoint rank count"));
