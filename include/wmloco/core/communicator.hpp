@@ -37,7 +37,8 @@ class Communicator {
   std::vector<T> allgather(std::span<const T> local) const {
     const auto bytes = allgather_bytes(std::as_bytes(local));
     std::vector<T> out(bytes.size() / sizeof(T));
-    std::memcpy(out.data(), bytes.data(), bytes.size());
+    // memcpy of null pointers is undefined even for 0 bytes (UBSan), and empty vectors hold null
+    if (!bytes.empty()) std::memcpy(out.data(), bytes.data(), bytes.size());
     return out;
   }
   template <class T>
