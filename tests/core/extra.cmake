@@ -9,3 +9,5 @@ if(Python3_Interpreter_FOUND)
             ${CMAKE_CURRENT_BINARY_DIR}/png_check)
   set_tests_properties(core.png_decodes_with_python_zlib PROPERTIES LABELS "unit;core")
 endif()
+# building the module's tests (e.g. scripts/sanitize.sh core) builds the helper its CTest runs
+add_dependencies(${target} wmloco_png_dump)
