@@ -70,6 +70,20 @@ if(BUILD_TESTING AND WMLOCO_BUILD_TESTS)
              grep -x 'train.iterations = 3' resume_overrides/config.resumed.cfg"
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(example.train.resume_keeps_overrides PROPERTIES LABELS "example")
+  # validation reads the model and never changes it: two iterations validated after each give
+  # an unvalidated run's weights bit for bit; its rows, and best/ that evaluate reads
+  add_test(NAME example.train.validation_leaves_training_exact
+           COMMAND sh -c "rm -rf validation_off validation_on && \
+             ./train ${tiny_run} --iterations 2 --run-dir validation_off && \
+             ./train ${tiny_run} --iterations 2 --run-dir validation_on \
+               --set train.validate_every=1 | grep -c '^validation at [12]: Easy [0-9]*/50' | \
+               grep -x 2 && \
+             cmp validation_off/checkpoint/tensors.bin validation_on/checkpoint/tensors.bin && \
+             test $(wc -l < validation_on/validation.csv) -eq 3 && \
+             ./evaluate --run-dir validation_on/best --out validation_on/best/eval | \
+               grep 'from validation_on/best/checkpoint'"
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(example.train.validation_leaves_training_exact PROPERTIES LABELS "example")
   # the shipped depth policy (inference-only) through the paper's protocol, one Easy cell: it
   # still crosses at least half (80 % here; another build's trajectories differ, but at p = 0.8
   # fewer than 25 of 50 happen by chance with probability 1e-6 — a broken load or sensor does)

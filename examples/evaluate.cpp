@@ -12,7 +12,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <optional>
 #include <type_traits>
 
 #include "common/setup.hpp"
@@ -56,24 +55,19 @@ std::vector<eval::CellSummary> evaluate_cells(const examples::RunConfig& c,
                                               const std::vector<terrain::Tier>& tiers, Index envs,
                                               const std::string& checkpoint, bool smoke) {
   const auto method = c.agent.method;
-  std::optional<agent::Model<float>> model;
+  env::Config one = env::evaluation_config(tiers.front(), classes.front(), c.env, c.env.seed);
+  one.num_envs = 1;  // only for the observation sizes
+  examples::Rig<Sim> probe(c, one);
+  if (smoke) examples::save_fresh_checkpoint(c, probe.task.spec(), checkpoint);
+  auto model = examples::run_model(c, probe.task.spec(), checkpoint);
+  std::cout << "evaluate: " << agent::name_of(method) << " from " << checkpoint << " on "
+            << c.backend << ", " << protocol.episodes << " episodes of " << protocol.time_limit_s
+            << " s per setting, held-out terrain, no pushes, no randomisation\n";
+  const Index n = envs > 0 ? envs : std::min<Index>(c.env.num_envs, protocol.episodes);
   std::vector<eval::CellSummary> cells;
   for (const auto cls : classes)
     for (const auto tier : tiers) {
-      env::Config e = env::evaluation_config(tier, cls, c.env, c.env.seed);
-      e.num_envs = envs > 0 ? envs : std::min<Index>(c.env.num_envs, protocol.episodes);
-      if (smoke) e.termination.episode_length = protocol.time_limit_s;
-      examples::Rig<Sim> rig(c, e);
-      if (!model) {
-        if (smoke) examples::save_fresh_checkpoint(c, rig.task.spec(), checkpoint);
-        model = examples::run_model(c, rig.task.spec(), checkpoint);
-        std::cout << "evaluate: " << agent::name_of(c.agent.method) << " from " << checkpoint
-                  << " on " << c.backend << ", " << protocol.episodes << " episodes of "
-                  << protocol.time_limit_s
-                  << " s per setting, held-out terrain, no pushes, no randomisation\n";
-      }
-      train::AgentPolicy<float> policy(*model, e.num_envs);
-      cells.push_back(eval::evaluate_setting({method, cls, tier}, protocol, rig.task, policy));
+      cells.push_back(examples::evaluate_tier<Sim>(c, model, cls, tier, protocol, n, c.env.seed));
       const auto& cell = cells.back();
       std::cout << "  " << eval::label_of(cls) << " / " << eval::label_of(tier) << ": "
                 << cell.successes << "/" << cell.episodes << " successes (" << cell.success_pct()
@@ -177,7 +171,7 @@ int run(int argc, char** argv) {
       std::cout << "evaluate: " << agent::name_of(c.agent.method) << " from " << checkpoint
                 << " on " << c.backend << ", the flat protocol: " << flat.episodes
                 << " episodes of " << flat.time_limit_s << " s\n";
-      return examples::evaluate_flat<Sim>(c, model, flat, n);
+      return examples::evaluate_flat<Sim>(c, model, flat, n, c.env.seed);
     });
     const std::string& out = out_dir;
     std::filesystem::create_directories(out);

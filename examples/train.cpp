@@ -14,9 +14,13 @@
 // (docs/distributed.md).
 #include <atomic>
 #include <csignal>
+#include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <iostream>
+#include <sstream>
 #include <unistd.h>
 
 #include "common/run_dir.hpp"
@@ -63,6 +67,99 @@ const std::vector<examples::Curve> curves = {
      [](const train::IterationLog& l) { return l.update.amp_total; }},
 };
 
+// The protocol of the evaluation after training and of validation during it: the flat one on
+// flat ground, else the paper's; 50 episodes (a smoke run: 2 of 1 s).
+eval::ProtocolConfig protocol_of(const examples::RunConfig& c, bool smoke) {
+  eval::ProtocolConfig p = c.terrain == "flat" ? eval::flat_protocol() : eval::ProtocolConfig{};
+  p.smoke = smoke;
+  p.episodes = smoke ? 2 : 50;
+  if (smoke) p.time_limit_s = 1.0;
+  return p;
+}
+
+// Validation every train.validate_every iterations: the final evaluation's protocol on the draws
+// of another seed (the run's seed + 2^32), so that choosing a checkpoint by it leaves the figure
+// reported on the held-out draws of the run's seed unbiased. One row of validation.csv each;
+// the best so far (successes; flat: no-fall, then the lower tracking error) is kept as an
+// inference-only policy in best/ (`evaluate --run-dir DIR/best`), with best/validation.txt.
+template <class Sim>
+class Validator {
+ public:
+  Validator(const examples::RunConfig& c, const train::Settings& s, bool smoke)
+      : c_(c), s_(s), protocol_(protocol_of(c, smoke)),
+        seed_(c.env.seed + (std::uint64_t(1) << 32)), dir_(c.train.run_dir) {
+    std::ifstream in(dir_ + "/best/validation.txt");
+    in >> best_iteration_ >> best_score_;
+  }
+
+  void operator()(agent::Model<float>& model, const train::IterationLog& l) {
+    const Index envs = std::min<Index>(c_.env.num_envs, protocol_.episodes);
+    const bool flat = c_.terrain == "flat";
+    double score = 0;
+    std::ostringstream row;
+    row << std::fixed << std::setprecision(1) << l.iteration << "," << l.env_steps << ",";
+    if (flat) {
+      const auto f = examples::evaluate_flat<Sim>(c_, model, protocol_, envs, seed_);
+      score = f.no_fall_pct() - f.velocity_error_mean;
+      row << f.episodes << "," << f.no_fall_pct() << "," << 100 * f.wilson.lo << ","
+          << 100 * f.wilson.hi << "," << std::setprecision(4) << f.velocity_error_mean << "\n";
+      std::printf("validation at %lld: no-fall %.0f %%, tracking error %.3f m/s\n",
+                  static_cast<long long>(l.iteration), f.no_fall_pct(), f.velocity_error_mean);
+    } else {
+      const auto cls = examples::eval_class(c_.terrain);
+      const auto cell = examples::evaluate_tier<Sim>(c_, model, cls, terrain::Tier::easy,
+                                                     protocol_, envs, seed_);
+      score = cell.success_pct();
+      row << cell.episodes << "," << cell.success_pct() << "," << 100 * cell.wilson.lo << ","
+          << 100 * cell.wilson.hi;
+      for (const auto o : eval::all_outcomes)
+        if (o != eval::Outcome::success) row << "," << cell.count(o);
+      row << "\n";
+      std::printf("validation at %lld: Easy %d/%d successes\n",
+                  static_cast<long long>(l.iteration), cell.successes, cell.episodes);
+    }
+    const std::string csv = dir_ + "/validation.csv";
+    const bool fresh = !std::filesystem::exists(csv);
+    std::ofstream out(csv, std::ios::app);
+    if (fresh) out << header(flat);
+    out << row.str() << std::flush;
+    WMLOCO_REQUIRE(out.good(), "writing '", csv, "' failed");
+    if (best_iteration_ < 0 || score > best_score_) keep_best(model, l.iteration, score);
+  }
+
+ private:
+  const examples::RunConfig& c_;
+  const train::Settings& s_;
+  eval::ProtocolConfig protocol_;
+  std::uint64_t seed_;
+  std::string dir_;
+  std::int64_t best_iteration_ = -1;
+  double best_score_ = 0;
+
+  static std::string header(bool flat) {
+    if (flat) return "iteration,env_steps,episodes,no_fall_pct,wilson_lo,wilson_hi,velocity_error\n";
+    std::string h = "iteration,env_steps,episodes,success_pct,wilson_lo,wilson_hi";
+    for (const auto o : eval::all_outcomes)
+      if (o != eval::Outcome::success) h += std::string(",") + eval::name_of(o);
+    return h + "\n";
+  }
+
+  // written beside best/ and renamed over it, so a best/ is always whole
+  void keep_best(agent::Model<float>& model, std::int64_t iteration, double score) {
+    namespace fs = std::filesystem;
+    const std::string tmp = dir_ + "/best.tmp";
+    fs::remove_all(tmp);
+    agent::save_policy(tmp + "/checkpoint", model, iteration);
+    s_.save_file(tmp + "/config.cfg", "configuration of the run's best validated policy");
+    core::write_file_atomic(tmp + "/validation.txt",
+                            std::to_string(iteration) + " " + std::to_string(score) + "\n");
+    fs::remove_all(dir_ + "/best");
+    fs::rename(tmp, dir_ + "/best");
+    best_iteration_ = iteration;
+    best_score_ = score;
+  }
+};
+
 // one code path for every simulator: the run directory, training, the Easy-tier evaluation
 template <class Sim>
 int train_and_evaluate(const examples::RunConfig& c, const train::Settings& s, bool smoke,
@@ -99,6 +196,9 @@ int train_and_evaluate(const examples::RunConfig& c, const train::Settings& s, b
   std::ofstream csv;
   if (lead) csv.open(dir + "/log.csv", resume ? std::ios::app : std::ios::trunc);
   std::vector<train::IterationLog> logs;
+  WMLOCO_REQUIRE(c.validate_every >= 0, "train.validate_every must be >= 0, got ",
+                 c.validate_every);
+  Validator<Sim> validate(c, s, smoke);
   if (lead)
     std::cout << "wmloco train: " << agent::name_of(c.agent.method) << " on '" << c.terrain
               << "' (" << c.backend << "), " << c.env.num_envs << " envs"
@@ -122,40 +222,31 @@ int train_and_evaluate(const examples::RunConfig& c, const train::Settings& s, b
                       double(runner.steps_per_iteration()) / (l.collection_s + l.learning_s),
                       train::format_duration(l.eta_s).c_str());
         std::fflush(stdout);
+        if (c.validate_every > 0 && l.iteration % c.validate_every == 0)
+          validate(runner.model(), l);
       },
       &g_stop);
   if (!lead) return 0;  // the other ranks' work ends with training
   examples::write_curves(dir, logs, curves, false);
   if (g_stop) std::cout << "interrupted: checkpoint written\n";
 
+  const eval::ProtocolConfig protocol = protocol_of(c, smoke);
+  const Index eval_envs = std::min<Index>(c.env.num_envs, protocol.episodes);
   if (evaluate && c.terrain == "flat") {
-    eval::ProtocolConfig protocol = eval::flat_protocol();
-    protocol.smoke = smoke;
-    protocol.episodes = smoke ? 2 : 50;
-    if (smoke) protocol.time_limit_s = 1.0;
     std::cout << "evaluating on flat ground (" << protocol.episodes << " episodes of "
               << protocol.time_limit_s << " s, commands forward 0.3-1.0 m/s, lateral +-0.3, "
               << "yaw +-0.5, no pushes, no randomisation)...\n";
-    const auto flat = examples::evaluate_flat<Sim>(
-        c, runner.model(), protocol, std::min<Index>(c.env.num_envs, protocol.episodes));
+    const auto flat =
+        examples::evaluate_flat<Sim>(c, runner.model(), protocol, eval_envs, c.env.seed);
     const auto table = eval::flat_table_markdown(flat, "flat, " + c.backend);
     std::ofstream(dir + "/eval_flat.md") << table;
     std::cout << table << "\n";
   } else if (evaluate) {
-    const auto cls = examples::eval_class(c.terrain);
-    env::Config e = env::evaluation_config(terrain::Tier::easy, cls, c.env, c.env.seed);
-    e.num_envs = smoke ? 2 : std::min<Index>(c.env.num_envs, 50);
-    eval::ProtocolConfig protocol;
-    protocol.smoke = smoke;
-    protocol.episodes = smoke ? 2 : 50;
-    if (smoke) protocol.time_limit_s = e.termination.episode_length = 1.0;
-    examples::Rig<Sim> eval_rig(c, e);
-    train::AgentPolicy<float> policy(runner.model(), e.num_envs);
     std::cout << "evaluating at the Easy tier (" << protocol.episodes << " episodes, held-out "
               << "terrain, no pushes, no randomisation, " << protocol.time_limit_s << " s)...\n";
-    const auto cell =
-        eval::evaluate_setting({c.agent.method, cls, terrain::Tier::easy}, protocol, eval_rig.task,
-                               policy);
+    const auto cell = examples::evaluate_tier<Sim>(c, runner.model(), examples::eval_class(c.terrain),
+                                                   terrain::Tier::easy, protocol, eval_envs,
+                                                   c.env.seed);
     const auto table = eval::main_table_markdown({cell});
     std::ofstream(dir + "/eval_easy.md") << table << "\n" << eval::gait_table_markdown({cell});
     std::ofstream(dir + "/eval_easy.csv") << eval::main_table_csv({cell});
@@ -168,7 +259,10 @@ int train_and_evaluate(const examples::RunConfig& c, const train::Settings& s, b
             << (!evaluate              ? ""
                 : c.terrain == "flat" ? "  eval_flat.md    the flat-ground evaluation\n"
                                       : "  eval_easy.md    the Easy-tier evaluation (.csv and "
-                                        "_episodes.csv beside it)\n");
+                                        "_episodes.csv beside it)\n")
+            << (c.validate_every == 0 ? ""
+                                      : "  validation.csv  the validations; best/ the best of "
+                                        "them (evaluate --run-dir " + dir + "/best)\n");
   if (smoke) std::filesystem::remove_all(dir);
   return 0;
 }

@@ -36,10 +36,9 @@ inline void open_run_dir(const std::string& dir, bool resume, const train::Setti
               "resolved configuration of this run (load with --config)");
 }
 
-/// Drops the rows of `dir`/log.csv after `iteration` (a resumed run repeats the iterations its
-/// last checkpoint did not keep); the header stays.
-inline void trim_log(const std::string& dir, std::int64_t iteration) {
-  const std::string path = dir + "/log.csv";
+/// Drops the rows of the CSV `path` (first column: the iteration) after `iteration`: a resumed
+/// run repeats the iterations its last checkpoint did not keep. The header stays.
+inline void trim_csv(const std::string& path, std::int64_t iteration) {
   if (!std::filesystem::exists(path)) return;
   std::istringstream in(core::read_file(path, "log"));
   std::string line, kept;
@@ -49,12 +48,13 @@ inline void trim_log(const std::string& dir, std::int64_t iteration) {
 }
 
 /// Continues the run in `dir` from its checkpoint (or the previous one, see `Runner::load`),
-/// says which, and cuts its log back to the restored iteration.
+/// says which, and cuts its log and validation rows back to the restored iteration.
 template <class Runner>
 void resume_run(Runner& runner, const std::string& dir) {
   const std::string restored = runner.load(dir + "/checkpoint");
   std::cout << "resumed " << restored << " at iteration " << runner.iteration() << "\n";
-  trim_log(dir, runner.iteration());
+  trim_csv(dir + "/log.csv", runner.iteration());
+  trim_csv(dir + "/validation.csv", runner.iteration());
 }
 
 /// A curve: its file name, its y axis (with the unit) and what it reads from an iteration's log.

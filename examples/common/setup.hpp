@@ -33,6 +33,9 @@ struct RunConfig {
   int sim_threads = 0;  ///< 0: the same as env.threads
   /// a trained run (directory or shipped policy's name) a new run starts from; empty: fresh
   std::string init_from;
+  /// `train`: validate every K iterations (0: never): the Easy tier (flat: the flat protocol) on
+  /// draws of another seed than the held-out ones reported at the end, the best kept in best/
+  std::int64_t validate_every = 0;
 };
 
 /// The defaults: the paper's settings scaled to a 2-core CPU (documented in README.md).
@@ -107,6 +110,8 @@ inline train::Settings make_settings(RunConfig& c) {
   s.add("train.save_interval", c.train.save_interval, "checkpoint every K iterations");
   s.add("train.run_dir", c.train.run_dir, "run directory (logs, curves, checkpoint)");
   s.add("train.time_budget_s", c.train.time_budget_s, "stop after this wall time (0: none)");
+  s.add("train.validate_every", c.validate_every,
+        "validate every K iterations on other draws than the final evaluation's (0: never)");
   s.add_prefix(
       "rewards.", [&e](const std::string& kv) { e.reward_overrides.push_back(kv); },
       "reward weight override, <w> or none (rewards.<term>=<w|none>)");
@@ -268,16 +273,35 @@ inline env::Config deployment_config(const RunConfig& c) {
 }
 
 /// The flat protocol (`env::flat_evaluation_config`, `eval::flat_protocol`) for `model` on the
-/// simulator `Sim`, with `envs` parallel envs.
+/// simulator `Sim`, with `envs` parallel envs, its episodes drawn from `seed` (the run's seed:
+/// the held-out draws `evaluate` reports; training's validation uses another).
 template <class Sim>
 eval::FlatSummary evaluate_flat(const RunConfig& c, agent::Model<float>& model,
-                                const eval::ProtocolConfig& protocol, Index envs) {
-  env::Config e = env::flat_evaluation_config(c.env, c.env.seed);
+                                const eval::ProtocolConfig& protocol, Index envs,
+                                std::uint64_t seed) {
+  env::Config e = env::flat_evaluation_config(c.env, seed);
+  e.seed = seed;
   e.num_envs = envs;
   if (protocol.smoke) e.termination.episode_length = protocol.time_limit_s;
   Rig<Sim> rig(c, e);
   train::AgentPolicy<float> policy(model, e.num_envs);
   return eval::summarize_flat(eval::run_protocol(protocol, rig.task, policy));
+}
+
+/// One (terrain class, tier) setting of the paper's protocol for `model` on the simulator `Sim`,
+/// with `envs` parallel envs, on the evaluation terrain and episode draws of `seed` (as above).
+template <class Sim>
+eval::CellSummary evaluate_tier(const RunConfig& c, agent::Model<float>& model,
+                                terrain::TerrainClass cls, terrain::Tier tier,
+                                const eval::ProtocolConfig& protocol, Index envs,
+                                std::uint64_t seed) {
+  env::Config e = env::evaluation_config(tier, cls, c.env, seed);
+  e.seed = seed;
+  e.num_envs = envs;
+  if (protocol.smoke) e.termination.episode_length = protocol.time_limit_s;
+  Rig<Sim> rig(c, e);
+  train::AgentPolicy<float> policy(model, e.num_envs);
+  return eval::evaluate_setting({c.agent.method, cls, tier}, protocol, rig.task, policy);
 }
 
 /// The AMP prior's motion library.
