@@ -124,7 +124,10 @@ endfunction()
 set(onnx_small --set actor.experts=4 --set actor.expert_hidden=32
     --set agent.proprio_encoder_hidden=32 --set agent.proprio_embed=32)
 wmloco_add_onnx_parity(ppo --set method=ppo ${onnx_small})
-wmloco_add_onnx_parity(wmloco --set method=wmloco ${onnx_small} --set rssm.deter=32
-                       --set rssm.hidden=32 --set rssm.stoch=16 --set rssm.decoder_hidden=32)
+set(onnx_small_wm --set method=wmloco ${onnx_small} --set rssm.deter=32 --set rssm.hidden=32
+    --set rssm.stoch=16 --set rssm.decoder_hidden=32)
+# WM-LOCO acting on posterior draws (the default; the recording holds the noise), and on the mean
+wmloco_add_onnx_parity(wmloco ${onnx_small_wm})
+wmloco_add_onnx_parity(wmloco_mean ${onnx_small_wm} --set agent.sample_latent_when_acting=false)
 wmloco_add_onnx_parity(pretrained --pretrained g1_flat_ppo)
 include(${CMAKE_CURRENT_SOURCE_DIR}/mujoco.cmake)

@@ -139,7 +139,8 @@ class Exporter {
 
   std::string scalar(float v) { return g_.constant("", {}, std::vector<float>{v}); }
 
-  /// One RSSM posterior step (rssm::observe with the posterior mean): writes h_next, z_next.
+  /// One RSSM posterior step (rssm::observe): writes h_next, z_next — the posterior mean, or
+  /// with `agent.sample_latent_when_acting` a draw from the input `latent_noise` (N(0, 1)).
   /// \param embed e_t = [e_p, e_d]
   void rssm_step(const std::vector<std::string>& embed) {
     const auto& c = m_.cfg.world_model;
@@ -161,7 +162,17 @@ class Exporter {
     std::vector<std::string> post_in{"h_next"};
     post_in.insert(post_in.end(), embed.begin(), embed.end());
     const auto post = mlp(w.posterior, g_.node("Concat", post_in, {{"axis", std::int64_t(1)}}));
-    slice(post, 0, c.stoch, "z_next");  // the Gaussian's mean: deployment does not sample
+    if (!m_.cfg.sample_latent_when_acting) {
+      slice(post, 0, c.stoch, "z_next");  // the Gaussian's mean
+    } else {  // a draw, as collection makes: mean + (2·σ(raw / 2) + min_std) · noise
+      g_.input("latent_noise", {batch, c.stoch});
+      const auto half = g_.node("Mul", {slice(post, c.stoch, 2 * c.stoch), scalar(0.5f)});
+      const auto std_dev = g_.node(
+          "Add", {g_.node("Mul", {g_.node("Sigmoid", {half}), scalar(2)}),
+                  scalar(static_cast<float>(c.min_std))});
+      g_.node("Add", {slice(post, 0, c.stoch), g_.node("Mul", {std_dev, "latent_noise"})}, {},
+              "z_next");
+    }
     g_.node("Tanh", {weight(w.initial, {1, d})}, {}, "initial_deter");
   }
 
@@ -316,7 +327,8 @@ void record(const std::string& path, examples::ReferenceRig& rig, const agent::M
   const bool wm = m.cfg.has_world_model();
   MatX<float> proprio(spec.proprio, steps), command(spec.command, steps), depth(spec.depth, steps),
       action(spec.action, steps), h(wm ? m.cfg.world_model.deter : 0, steps),
-      z(wm ? m.cfg.world_model.stoch_size() : 0, steps), start = MatX<float>::Zero(1, steps);
+      z(wm ? m.cfg.world_model.stoch_size() : 0, steps), start = MatX<float>::Zero(1, steps),
+      noise(wm && m.cfg.sample_latent_when_acting ? m.cfg.world_model.noise_size() : 0, steps);
   task.reset_all(obs);
   policy.reset({0});
   start(0, 0) = 1;
@@ -329,6 +341,7 @@ void record(const std::string& path, examples::ReferenceRig& rig, const agent::M
     if (wm) {
       h.col(k) = policy.state().world_model.deter;
       z.col(k) = policy.state().world_model.stoch;
+      if (noise.rows() > 0) noise.col(k) = policy.latent_noise();
     }
     task.step(actions, obs, info);
     if (info.terminated[0] || info.truncated[0]) {
@@ -343,6 +356,7 @@ void record(const std::string& path, examples::ReferenceRig& rig, const agent::M
                          {"action", &action},
                          {"h", &h},
                          {"z", &z},
+                         {"latent_noise", &noise},
                          {"start", &start}})
     if (x->size() > 0) views.push_back({name, x->rows(), x->cols(), x->data()});
   nn::save_tensors(path, views);

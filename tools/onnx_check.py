@@ -149,6 +149,8 @@ def main():
             feeds["command"] = steps["command"][:, k][None]
         if "depth" in inputs:
             feeds["depth"] = steps["depth"][:, k].reshape([1] + depth_shape)
+        if "latent_noise" in inputs:  # the policy samples its latent: the draws it made
+            feeds["latent_noise"] = steps["latent_noise"][:, k][None]
         return feeds
 
     if recurrent:

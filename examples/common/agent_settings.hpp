@@ -34,6 +34,8 @@ inline void add_agent_settings(train::Settings& s, agent::Config& a) {
   s.add("seed", a.seed, "seed of the agent and the trainer (the envs draw from env.seed)");
   s.add("agent.world_model_coef", a.world_model_coef, "weight of L_WM in the joint objective");
   s.add("agent.detach_features", a.detach_features, "stop PPO gradients into the RSSM (WMP)");
+  s.add("agent.sample_latent_when_acting", a.sample_latent_when_acting,
+        "evaluation and deployment feed the world model posterior draws, as training does");
   s.add("agent.value_trains_encoders", a.value_trains_encoders,
         "the value loss trains the shared encoders (the paper); false: the critic alone");
   s.add("agent.proprio_embed", a.proprio_embed, "proprio embedding size");

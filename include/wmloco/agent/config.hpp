@@ -42,6 +42,11 @@ struct Config {
   /// PPO gradients through f = g(h) into the RSSM: the paper co-trains end-to-end (false);
   /// WMP stops the gradient (true).
   bool detach_features = false;
+  /// the inference policy (evaluation, deployment, ONNX) feeds the world model a posterior
+  /// draw, as collection does (true), or the posterior mean (false). The mean puts the GRU on
+  /// states training never visits: trained WM-LOCO policies cross 2–66 % of the Easy stairs
+  /// with it and 70–76 % with draws (docs/results/stairs/README.md, session 21)
+  bool sample_latent_when_acting = true;
   /// the value loss's gradient through the critic into the shared encoders (proprio, depth,
   /// RSSM features): the paper's shared backbone trains on it (true); false detaches the
   /// critic's input, so the encoders learn from the policy and world-model losses only
