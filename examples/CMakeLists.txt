@@ -93,6 +93,13 @@ if(BUILD_TESTING AND WMLOCO_BUILD_TESTS)
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(example.evaluate.pretrained_g1_stairs_ppo PROPERTIES LABELS "example"
     PASS_REGULAR_EXPRESSION "\\| stairs \\| Easy \\| ([5-9][0-9]|100)\\.[0-9] % \\[")
+  # the same for the shipped WM-LOCO policy, whose world model acts on posterior draws
+  add_test(NAME example.evaluate.pretrained_g1_stairs_wmloco
+           COMMAND evaluate --pretrained g1_stairs_wmloco --terrain stairs --tier easy
+             --out pretrained_g1_stairs_wmloco
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(example.evaluate.pretrained_g1_stairs_wmloco PROPERTIES LABELS "example"
+    PASS_REGULAR_EXPRESSION "stairs / Easy: (2[5-9]|[34][0-9]|50)/50 successes")
   # the inference-only policy a robot gets, exported from a shipped checkpoint, then deployed
   add_test(NAME example.deploy.export_policy
            COMMAND sh -c "rm -rf exported_policy && ./deploy --pretrained g1_flat_ppo \
