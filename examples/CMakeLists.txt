@@ -84,22 +84,18 @@ if(BUILD_TESTING AND WMLOCO_BUILD_TESTS)
                grep 'from validation_on/best/checkpoint'"
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(example.train.validation_leaves_training_exact PROPERTIES LABELS "example")
-  # the shipped depth policy (inference-only) through the paper's protocol, one Easy cell: it
-  # still crosses at least half (80 % here; another build's trajectories differ, but at p = 0.8
-  # fewer than 25 of 50 happen by chance with probability 1e-6 — a broken load or sensor does)
-  add_test(NAME example.evaluate.pretrained_g1_stairs_ppo
-           COMMAND evaluate --pretrained g1_stairs_ppo --terrain stairs --tier easy
-             --out pretrained_g1_stairs_ppo
-           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-  set_tests_properties(example.evaluate.pretrained_g1_stairs_ppo PROPERTIES LABELS "example"
-    PASS_REGULAR_EXPRESSION "\\| stairs \\| Easy \\| ([5-9][0-9]|100)\\.[0-9] % \\[")
-  # the same for the shipped WM-LOCO policy, whose world model acts on posterior draws
-  add_test(NAME example.evaluate.pretrained_g1_stairs_wmloco
-           COMMAND evaluate --pretrained g1_stairs_wmloco --terrain stairs --tier easy
-             --out pretrained_g1_stairs_wmloco
-           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-  set_tests_properties(example.evaluate.pretrained_g1_stairs_wmloco PROPERTIES LABELS "example"
-    PASS_REGULAR_EXPRESSION "stairs / Easy: (2[5-9]|[34][0-9]|50)/50 successes")
+  # the shipped depth policies (inference-only) through the paper's protocol, one Easy cell:
+  # each still crosses at least half (80 and 84 % here; another build's trajectories differ,
+  # but at p = 0.8 fewer than 25 of 50 happen by chance with probability 1e-6 — a broken load,
+  # sensor or world-model state does). WM-LOCO's world model acts on posterior draws.
+  foreach(method ppo wmloco)
+    add_test(NAME example.evaluate.pretrained_g1_stairs_${method}
+             COMMAND evaluate --pretrained g1_stairs_${method} --terrain stairs --tier easy
+               --out pretrained_g1_stairs_${method}
+             WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+    set_tests_properties(example.evaluate.pretrained_g1_stairs_${method} PROPERTIES
+      LABELS "example" PASS_REGULAR_EXPRESSION "stairs / Easy: (2[5-9]|[34][0-9]|50)/50 successes")
+  endforeach()
   # the inference-only policy a robot gets, exported from a shipped checkpoint, then deployed
   add_test(NAME example.deploy.export_policy
            COMMAND sh -c "rm -rf exported_policy && ./deploy --pretrained g1_flat_ppo \
