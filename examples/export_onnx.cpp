@@ -162,7 +162,7 @@ class Exporter {
     std::vector<std::string> post_in{"h_next"};
     post_in.insert(post_in.end(), embed.begin(), embed.end());
     const auto post = mlp(w.posterior, g_.node("Concat", post_in, {{"axis", std::int64_t(1)}}));
-    if (!m_.cfg.sample_latent_when_acting) {
+    if (!m_.cfg.acts_on_latent_draws()) {
       slice(post, 0, c.stoch, "z_next");  // the Gaussian's mean
     } else {  // a draw, as collection makes: mean + (2·σ(raw / 2) + min_std) · noise
       g_.input("latent_noise", {batch, c.stoch});
@@ -328,7 +328,7 @@ void record(const std::string& path, examples::ReferenceRig& rig, const agent::M
   MatX<float> proprio(spec.proprio, steps), command(spec.command, steps), depth(spec.depth, steps),
       action(spec.action, steps), h(wm ? m.cfg.world_model.deter : 0, steps),
       z(wm ? m.cfg.world_model.stoch_size() : 0, steps), start = MatX<float>::Zero(1, steps),
-      noise(wm && m.cfg.sample_latent_when_acting ? m.cfg.world_model.noise_size() : 0, steps);
+      noise(m.cfg.acts_on_latent_draws() ? m.cfg.world_model.noise_size() : 0, steps);
   task.reset_all(obs);
   policy.reset({0});
   start(0, 0) = 1;

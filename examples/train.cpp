@@ -196,8 +196,6 @@ int train_and_evaluate(const examples::RunConfig& c, const train::Settings& s, b
   std::ofstream csv;
   if (lead) csv.open(dir + "/log.csv", resume ? std::ios::app : std::ios::trunc);
   std::vector<train::IterationLog> logs;
-  WMLOCO_REQUIRE(c.validate_every >= 0, "train.validate_every must be >= 0, got ",
-                 c.validate_every);
   Validator<Sim> validate(c, s, smoke);
   if (lead)
     std::cout << "wmloco train: " << agent::name_of(c.agent.method) << " on '" << c.terrain
@@ -297,6 +295,8 @@ int run(int argc, char** argv, const core::Communicator& comm) {
   WMLOCO_REQUIRE(c.env.num_envs % comm.size() == 0, "env.num_envs = ", c.env.num_envs,
                  " does not divide into the ", comm.size(), " ranks of this run (mpirun -np ",
                  comm.size(), "): choose a multiple of ", comm.size());
+  WMLOCO_REQUIRE(c.validate_every >= 0, "train.validate_every must be >= 0, got ",
+                 c.validate_every);
   examples::resolve_terrain(c);
   return examples::with_backend(c, [&]<class Sim>(std::type_identity<Sim>) {
     return train_and_evaluate<Sim>(c, s, smoke, resume, !examples::has(switches, "--no-eval"),

@@ -40,7 +40,7 @@ inline void open_run_dir(const std::string& dir, bool resume, const train::Setti
 /// run repeats the iterations its last checkpoint did not keep. The header stays.
 inline void trim_csv(const std::string& path, std::int64_t iteration) {
   if (!std::filesystem::exists(path)) return;
-  std::istringstream in(core::read_file(path, "log"));
+  std::istringstream in(core::read_file(path, "run CSV"));
   std::string line, kept;
   for (bool header = true; std::getline(in, line); header = false)
     if (header || (!line.empty() && std::stoll(line) <= iteration)) kept += line + "\n";

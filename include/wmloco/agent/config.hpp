@@ -77,6 +77,8 @@ struct Config {
   std::uint64_t seed = 1;
 
   bool has_world_model() const { return method == Method::wmloco; }
+  /// the inference policy feeds its world model posterior draws (`sample_latent_when_acting`)
+  bool acts_on_latent_draws() const { return has_world_model() && sample_latent_when_acting; }
   bool has_proprio_encoder() const { return proprio_embed > 0; }
   bool has_depth() const { return inputs.depth.height * inputs.depth.width > 0; }
   /// What the proprioception contributes to the policy input: its embedding, or itself.

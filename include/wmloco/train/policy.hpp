@@ -30,7 +30,7 @@ class AgentPolicy {
     const agent::ObservationView<S> view{m(obs.proprio), m(obs.depth), m(obs.command),
                                          m(obs.privileged)};
     actions.resize(model_.cfg.inputs.action, obs.proprio.cols());
-    const bool sample = model_.cfg.has_world_model() && model_.cfg.sample_latent_when_acting;
+    const bool sample = model_.cfg.acts_on_latent_draws();
     if (sample) {
       noise_.resize(model_.cfg.world_model.noise_size(), obs.proprio.cols());
       rssm::draw_noise(model_.cfg.world_model, noise_, rng_);
