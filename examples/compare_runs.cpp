@@ -48,6 +48,8 @@ constexpr Metric metrics[] = {
     {"wm_depth", "WORLD MODEL DEPTH MSE", "MSE"},
     {"value", "VALUE LOSS", "LOSS"},
     {"action_std", "ACTION STD", "STD (NORMALISED ACTION)"},
+    {"kl", "KL OF THE UPDATE", "KL (NATS)"},
+    {"learning_rate", "LEARNING RATE", "LR"},
     {"amp_total", "AMP DISCRIMINATOR LOSS", "LOSS"},
 };
 
