@@ -47,6 +47,17 @@ void write(const std::string& path, const std::string& text) {
   WMLOCO_REQUIRE(f.good(), "writing '", path, "' failed");
 }
 
+// The run's model, sized by one env of the evaluation env `one` (a smoke run first saves a
+// fresh checkpoint to evaluate).
+template <class Sim>
+agent::Model<float> model_for(const examples::RunConfig& c, env::Config one,
+                              const std::string& checkpoint, bool smoke) {
+  one.num_envs = 1;  // only for the observation sizes
+  examples::Rig<Sim> probe(c, one);
+  if (smoke) examples::save_fresh_checkpoint(c, probe.task.spec(), checkpoint);
+  return examples::run_model(c, probe.task.spec(), checkpoint);
+}
+
 // one code path for every simulator: the run's model on each (terrain, tier) setting
 template <class Sim>
 std::vector<eval::CellSummary> evaluate_cells(const examples::RunConfig& c,
@@ -55,11 +66,9 @@ std::vector<eval::CellSummary> evaluate_cells(const examples::RunConfig& c,
                                               const std::vector<terrain::Tier>& tiers, Index envs,
                                               const std::string& checkpoint, bool smoke) {
   const auto method = c.agent.method;
-  env::Config one = env::evaluation_config(tiers.front(), classes.front(), c.env, c.env.seed);
-  one.num_envs = 1;  // only for the observation sizes
-  examples::Rig<Sim> probe(c, one);
-  if (smoke) examples::save_fresh_checkpoint(c, probe.task.spec(), checkpoint);
-  auto model = examples::run_model(c, probe.task.spec(), checkpoint);
+  auto model = model_for<Sim>(
+      c, env::evaluation_config(tiers.front(), classes.front(), c.env, c.env.seed), checkpoint,
+      smoke);
   std::cout << "evaluate: " << agent::name_of(method) << " from " << checkpoint << " on "
             << c.backend << ", " << protocol.episodes << " episodes of " << protocol.time_limit_s
             << " s per setting, held-out terrain, no pushes, no randomisation\n";
@@ -163,11 +172,8 @@ int run(int argc, char** argv) {
     if (smoke) flat.time_limit_s = protocol.time_limit_s;
     const Index n = envs > 0 ? envs : std::min<Index>(c.env.num_envs, flat.episodes);
     const auto summary = examples::with_backend(c, [&]<class Sim>(std::type_identity<Sim>) {
-      env::Config one = env::flat_evaluation_config(c.env, c.env.seed);
-      one.num_envs = 1;  // only for the observation sizes
-      examples::Rig<Sim> probe(c, one);
-      if (smoke) examples::save_fresh_checkpoint(c, probe.task.spec(), checkpoint);
-      auto model = examples::run_model(c, probe.task.spec(), checkpoint);
+      auto model =
+          model_for<Sim>(c, env::flat_evaluation_config(c.env, c.env.seed), checkpoint, smoke);
       std::cout << "evaluate: " << agent::name_of(c.agent.method) << " from " << checkpoint
                 << " on " << c.backend << ", the flat protocol: " << flat.episodes
                 << " episodes of " << flat.time_limit_s << " s\n";
