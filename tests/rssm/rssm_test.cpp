@@ -141,6 +141,30 @@ TEST_CASE("KL balancing with equal scales has the gradient of the plain β·KL",
   CHECK(t.scalar(lb.kl_dyn) == Approx(t.scalar(lb.kl_rep)));
 }
 
+TEST_CASE("free nats floor the objective's KL, never the reported one", "[rssm][kl]") {
+  auto plain = tiny_config();
+  nn::ParamArena<double> arena;
+  core::Rng init(5);
+  const auto w = rssm::make_weights(plain, arena, "wm", init);
+  init.fill_normal(arena.values(), 0.3);
+  const Sequence<double> seq(plain, 3);
+  ad::Tape<double> t;
+  const auto lp = build_loss(plain, t, arena, w, seq, 2);
+  const double kl = t.scalar(lp.kl);
+  CHECK(t.scalar(lp.kl_raw) == kl);
+  REQUIRE(kl > 0);
+  for (bool balancing : {false, true}) {
+    auto floored = plain;
+    floored.kl_balancing = balancing;
+    floored.free_nats = 1e3 * kl;  // above every sample's KL: the floor binds everywhere
+    t.clear();
+    const auto lf = build_loss(floored, t, arena, w, seq, 2);
+    CHECK(t.scalar(lf.kl_raw) == Approx(kl).epsilon(1e-12));
+    if (!balancing) CHECK(t.scalar(lf.kl) == Approx(floored.free_nats));
+    else CHECK(t.scalar(lf.kl_dyn) == Approx(floored.free_nats));
+  }
+}
+
 TEST_CASE("an episode start resets the state to the learned initial one", "[rssm][reset]") {
   const auto c = tiny_config();
   nn::ParamArena<double> arena;

@@ -18,7 +18,8 @@ namespace wmloco::agent {
 /// What one update did (means over its minibatches).
 struct UpdateStats {
   double surrogate = 0, value = 0, entropy = 0, kl = 0, learning_rate = 0, grad_norm = 0;
-  double wm_total = 0, wm_proprio = 0, wm_depth = 0, wm_reward = 0, wm_kl = 0;
+  double wm_total = 0, wm_proprio = 0, wm_depth = 0, wm_reward = 0;
+  double wm_kl = 0;  ///< KL(q‖p) per sample before the free-nats floor (rssm::LossTerms::kl_raw)
   double amp_total = 0, amp_expert = 0, amp_policy = 0, amp_gradient_penalty = 0;
   double action_std = 0;
 };
@@ -229,7 +230,7 @@ UpdateStats update(Model<S>& m, Trainer<S>& tr, Rollout<S>& r, const amp::Motion
           s.wm_proprio += share * t.scalar(f.world_model.proprio);
           s.wm_depth += share * t.scalar(f.world_model.depth);
           s.wm_reward += share * t.scalar(f.world_model.reward);
-          s.wm_kl += share * t.scalar(f.world_model.kl);
+          s.wm_kl += share * t.scalar(f.world_model.kl_raw);  // before free nats
         }
       }
       // the one allreduce of the minibatch: every rank then clips and steps the same gradient

@@ -68,8 +68,10 @@ struct Targets {
 
 /// The loss nodes ([1 × 1] each). With KL balancing, `kl` is dyn·KL_dyn + rep·KL_rep and the
 /// two parts are reported separately; without it, `kl` is KL(q‖p) and the total carries β·kl.
+/// Free nats floor `kl` (and its parts) per sample; `kl_raw` is the mean KL(q‖p) without the
+/// floor, what a log should show: a floored KL reads the floor whatever the posterior does.
 struct LossTerms {
-  autodiff::Var total, proprio, depth, reward, kl;
+  autodiff::Var total, proprio, depth, reward, kl, kl_raw;
   autodiff::Var kl_dyn, kl_rep;  ///< valid only with kl_balancing
 };
 
@@ -87,6 +89,8 @@ LossTerms world_model_loss(const Config& cfg, autodiff::Tape<S>& t, nn::ParamAre
   const auto floor = [&](ad::Var kl) {  // free nats per sample, then the mean
     return ad::mean(t, cfg.free_nats > 0 ? ad::clamp(t, kl, S(cfg.free_nats), inf) : kl);
   };
+  const auto kl = kl_divergence(cfg, t, u.posterior, u.prior);  // per sample
+  l.kl_raw = ad::mean(t, kl);
   ad::Var kl_term;
   if (cfg.kl_balancing) {
     l.kl_dyn = floor(kl_divergence(cfg, t, ad::stop_gradient(t, u.posterior), u.prior));
@@ -95,7 +99,7 @@ LossTerms world_model_loss(const Config& cfg, autodiff::Tape<S>& t, nn::ParamAre
                       ad::scale(t, l.kl_rep, S(cfg.rep_scale)));
     l.kl = kl_term;
   } else {
-    l.kl = floor(kl_divergence(cfg, t, u.posterior, u.prior));
+    l.kl = cfg.free_nats > 0 ? floor(kl) : l.kl_raw;
     kl_term = ad::scale(t, l.kl, S(cfg.beta));
   }
   auto total = ad::add(t, ad::scale(t, l.proprio, S(cfg.proprio_scale)),
