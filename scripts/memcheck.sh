@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Runs the agent and train tests (Release with -g) under valgrind's memcheck, leaks included, and
 # fails on any error. The [learning] test is left out: its 80 iterations run the code of the
-# resume tests for half an hour under valgrind. By hand, like scripts/sanitize.sh; its results
-# are in docs/reliability.md.
+# resume tests for another 12 minutes under valgrind (run alone, in docs/reliability.md). By
+# hand, like scripts/sanitize.sh; its results are in docs/reliability.md.
 # Usage: scripts/memcheck.sh [module ...]   (default: agent train)
 set -euo pipefail
 cd "$(dirname "$0")/.."
