@@ -73,6 +73,28 @@ rssm::LossTerms build_loss(const rssm::Config& c, ad::Tape<S>& t, nn::ParamArena
       rssm::Targets{t.constant(seq.proprio), t.constant(seq.depth), t.constant(seq.reward)});
 }
 
+// weights drawn N(0, 0.3²) in every tensor (non-zero h₀ and LayerNorm affine too) and a fixed
+// sequence
+struct RandomModel {
+  nn::ParamArena<double> arena;
+  rssm::Weights w;
+  Sequence<double> seq;
+  RandomModel(const rssm::Config& c, std::uint64_t weight_seed, std::uint64_t sequence_seed)
+      : w(random_weights(c, arena, weight_seed)), seq(c, sequence_seed) {}
+  rssm::LossTerms loss(const rssm::Config& c, ad::Tape<double>& t, std::uint64_t noise_seed) {
+    return build_loss(c, t, arena, w, seq, noise_seed);
+  }
+
+ private:
+  static rssm::Weights random_weights(const rssm::Config& c, nn::ParamArena<double>& arena,
+                                      std::uint64_t seed) {
+    core::Rng init(seed);
+    auto w = rssm::make_weights(c, arena, "wm", init);
+    init.fill_normal(arena.values(), 0.3);
+    return w;
+  }
+};
+
 }  // namespace
 
 TEST_CASE("the world-model loss gradient matches central differences in every tensor",
@@ -80,18 +102,15 @@ TEST_CASE("the world-model loss gradient matches central differences in every te
   for (double free_nats : {0.0, 0.05}) {
     auto c = tiny_config();
     c.free_nats = free_nats;
-    nn::ParamArena<double> arena;
-    core::Rng init(7);
-    const auto w = rssm::make_weights(c, arena, "wm", init);
-    init.fill_normal(arena.values(), 0.3);  // non-zero h₀ and LayerNorm affine too
-    const Sequence<double> seq(c, 3);
+    RandomModel r(c, 7, 3);
+    auto& arena = r.arena;
     ad::Tape<double> t;
     arena.zero_grad();
-    t.backward(build_loss(c, t, arena, w, seq, 11).total);
+    t.backward(r.loss(c, t, 11).total);
     const VecX<double> analytic = arena.grads();
     auto loss_at = [&]() {
       t.clear();
-      return t.scalar(build_loss(c, t, arena, w, seq, 11).total);
+      return t.scalar(r.loss(c, t, 11).total);
     };
     // every tensor: its first and last element and a middle one
     for (const auto& e : arena.entries())
@@ -121,35 +140,27 @@ TEST_CASE("KL balancing with equal scales has the gradient of the plain β·KL",
   auto balanced = plain;
   balanced.kl_balancing = true;
   balanced.dyn_scale = balanced.rep_scale = 0.7;
-  nn::ParamArena<double> arena;
-  core::Rng init(4);
-  const auto w = rssm::make_weights(plain, arena, "wm", init);
-  init.fill_normal(arena.values(), 0.3);
-  const Sequence<double> seq(plain, 5);
+  RandomModel r(plain, 4, 5);
   ad::Tape<double> t;
-  arena.zero_grad();
-  const auto lp = build_loss(plain, t, arena, w, seq, 2);
+  r.arena.zero_grad();
+  const auto lp = r.loss(plain, t, 2);
   t.backward(lp.total);
-  const VecX<double> g_plain = arena.grads();
+  const VecX<double> g_plain = r.arena.grads();
   const double v_plain = t.scalar(lp.total), kl_plain = t.scalar(lp.kl);
   t.clear();
-  arena.zero_grad();
-  const auto lb = build_loss(balanced, t, arena, w, seq, 2);
+  r.arena.zero_grad();
+  const auto lb = r.loss(balanced, t, 2);
   t.backward(lb.total);
-  CHECK((arena.grads() - g_plain).cwiseAbs().maxCoeff() < 1e-12);
+  CHECK((r.arena.grads() - g_plain).cwiseAbs().maxCoeff() < 1e-12);
   CHECK(t.scalar(lb.total) == Approx(v_plain + 0.7 * kl_plain));  // dyn + rep count the KL twice
   CHECK(t.scalar(lb.kl_dyn) == Approx(t.scalar(lb.kl_rep)));
 }
 
 TEST_CASE("free nats floor the objective's KL, never the reported one", "[rssm][kl]") {
   auto plain = tiny_config();
-  nn::ParamArena<double> arena;
-  core::Rng init(5);
-  const auto w = rssm::make_weights(plain, arena, "wm", init);
-  init.fill_normal(arena.values(), 0.3);
-  const Sequence<double> seq(plain, 3);
+  RandomModel r(plain, 5, 3);
   ad::Tape<double> t;
-  const auto lp = build_loss(plain, t, arena, w, seq, 2);
+  const auto lp = r.loss(plain, t, 2);
   const double kl = t.scalar(lp.kl);
   CHECK(t.scalar(lp.kl_raw) == kl);
   REQUIRE(kl > 0);
@@ -158,7 +169,7 @@ TEST_CASE("free nats floor the objective's KL, never the reported one", "[rssm][
     floored.kl_balancing = balancing;
     floored.free_nats = 1e3 * kl;  // above every sample's KL: the floor binds everywhere
     t.clear();
-    const auto lf = build_loss(floored, t, arena, w, seq, 2);
+    const auto lf = r.loss(floored, t, 2);
     CHECK(t.scalar(lf.kl_raw) == Approx(kl).epsilon(1e-12));
     if (!balancing) CHECK(t.scalar(lf.kl) == Approx(floored.free_nats));
     else CHECK(t.scalar(lf.kl_dyn) == Approx(floored.free_nats));

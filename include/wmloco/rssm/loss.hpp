@@ -89,16 +89,19 @@ LossTerms world_model_loss(const Config& cfg, autodiff::Tape<S>& t, nn::ParamAre
   const auto floor = [&](ad::Var kl) {  // free nats per sample, then the mean
     return ad::mean(t, cfg.free_nats > 0 ? ad::clamp(t, kl, S(cfg.free_nats), inf) : kl);
   };
-  const auto kl = kl_divergence(cfg, t, u.posterior, u.prior);  // per sample
-  l.kl_raw = ad::mean(t, kl);
   ad::Var kl_term;
   if (cfg.kl_balancing) {
-    l.kl_dyn = floor(kl_divergence(cfg, t, ad::stop_gradient(t, u.posterior), u.prior));
+    // per sample; the dyn pass holds the posterior fixed, so its values are KL(q‖p)'s
+    const auto kl_dyn = kl_divergence(cfg, t, ad::stop_gradient(t, u.posterior), u.prior);
+    l.kl_raw = ad::mean(t, kl_dyn);
+    l.kl_dyn = cfg.free_nats > 0 ? floor(kl_dyn) : l.kl_raw;
     l.kl_rep = floor(kl_divergence(cfg, t, u.posterior, ad::stop_gradient(t, u.prior)));
     kl_term = ad::add(t, ad::scale(t, l.kl_dyn, S(cfg.dyn_scale)),
                       ad::scale(t, l.kl_rep, S(cfg.rep_scale)));
     l.kl = kl_term;
   } else {
+    const auto kl = kl_divergence(cfg, t, u.posterior, u.prior);  // per sample
+    l.kl_raw = ad::mean(t, kl);
     l.kl = cfg.free_nats > 0 ? floor(kl) : l.kl_raw;
     kl_term = ad::scale(t, l.kl, S(cfg.beta));
   }
