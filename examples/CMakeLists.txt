@@ -85,7 +85,7 @@ if(BUILD_TESTING AND WMLOCO_BUILD_TESTS)
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(example.train.validation_leaves_training_exact PROPERTIES LABELS "example")
   # the shipped depth policies (inference-only) through the paper's protocol, one Easy cell:
-  # each still crosses at least half (80 and 84 % here; another build's trajectories differ,
+  # each still crosses at least half (80 and 86 % here; another build's trajectories differ,
   # but at p = 0.8 fewer than 25 of 50 happen by chance with probability 1e-6 — a broken load,
   # sensor or world-model state does). WM-LOCO's world model acts on posterior draws.
   foreach(method ppo wmloco)
