@@ -18,6 +18,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "common/setup.hpp"
 
 using namespace wmloco;
@@ -73,7 +75,9 @@ int run(int argc, char** argv) {
   autodiff::Tape<float> tape;
   // every variant starts from this state: the model and its optimiser, via a checkpoint
   // (a trainer owns a tape and is not copied)
-  const std::string saved = examples::fresh_smoke_dir("update_probe");
+  // one scratch directory per process: two probes side by side must not restore each other's
+  const std::string saved =
+      examples::fresh_smoke_dir("update_probe_" + std::to_string(::getpid()));
   agent::save_checkpoint(saved, runner.model(), runner.trainer());
   const auto base_model = runner.model();
   const Index envs = rig.task.num_envs();

@@ -1,8 +1,10 @@
 #include <catch2/catch.hpp>
 
+#include <filesystem>
 #include <string>
 
 #include <wmloco/core/checksum.hpp>
+#include <wmloco/core/file.hpp>
 
 using namespace wmloco;
 
@@ -51,4 +53,25 @@ TEST_CASE("a sealed text verifies, a changed one is refused, an unsealed one pas
   CHECK_FALSE(core::verify_text("a = 1\n", "hand.cfg"));
   std::string unsealed = "no marker";
   CHECK_THROWS_WITH(core::seal_text(unsealed), Catch::Contains("no 'crc32c:00000000'"));
+}
+
+// A sealed file edited by hand (a renamed run directory, a changed setting) is refused when its
+// run is resumed, evaluated or deployed; this finds it here rather than in a user's hands. The
+// tests run in the source tree, which ships run configs and checkpoint states.
+TEST_CASE("every sealed text shipped in the repository matches its seal", "[core][checksum]") {
+  namespace fs = std::filesystem;
+  int sealed = 0;
+  for (auto it = fs::recursive_directory_iterator("."); it != fs::recursive_directory_iterator();
+       ++it) {
+    const std::string name = it->path().filename().string();
+    if (it->is_directory() && (name.starts_with(".") || name.starts_with("build"))) {
+      it.disable_recursion_pending();  // .git, build trees
+      continue;
+    }
+    if (!it->is_regular_file() || !(name.ends_with(".cfg") || name == "state.json")) continue;
+    const std::string path = it->path().string();
+    INFO(path);
+    CHECK_NOTHROW(sealed += core::verify_text(core::read_file(path), path) ? 1 : 0);
+  }
+  CHECK(sealed >= 2);  // the shipped policies' configs at least: not an empty walk
 }
