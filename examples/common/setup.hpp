@@ -39,11 +39,16 @@ struct RunConfig {
 };
 
 /// The defaults: the paper's settings scaled to a 2-core CPU (documented in README.md).
+/// rsl_rl's 4096 envs × 24 steps in 4 minibatches give every Adam step 24 576 samples; at 64 envs
+/// in 4 the step had 384, its gradient was mostly noise, and the KL-adaptive rate sat at its
+/// floor while the action std could not fall. 256 envs in one minibatch give 6 144 samples a
+/// step, where the rate settles at 2e-4 … 1e-3 (docs/results/flat/README.md, "The learning
+/// rate").
 inline RunConfig default_config() {
   RunConfig c;
-  c.env.num_envs = 64;
+  c.env.num_envs = 256;
   c.env.threads = 2;
-  c.agent.ppo.mini_batches = 4;
+  c.agent.ppo.mini_batches = 1;
   c.train.iterations = 1500;
   return c;
 }
