@@ -42,7 +42,7 @@ struct RunConfig {
 /// rsl_rl's 4096 envs × 24 steps in 4 minibatches give every Adam step 24 576 samples; at 64 envs
 /// in 4 the step had 384, its gradient was mostly noise, and the KL-adaptive rate sat at its
 /// floor while the action std could not fall. 256 envs in one minibatch give 6 144 samples a
-/// step, where the rate settles at 2e-4 … 1e-3 (docs/results/flat/README.md, "The learning
+/// step, where the rate settles at 2e-4 … 7e-4 (docs/results/flat/README.md, "What pins the
 /// rate").
 inline RunConfig default_config() {
   RunConfig c;
