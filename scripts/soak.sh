@@ -2,7 +2,7 @@
 # Soak (issue #19): a training run with its resident memory sampled every minute, then the
 # growth after warm-up and the wall time per iteration over the run's first and last thirds.
 #   scripts/soak.sh [SECONDS=7200] [RUN_DIR=runs/soak] [train options ...]
-# Without train options it is the default configuration (WM-LOCO, stairs, 64 envs). Writes
+# Without train options it is the default configuration (WM-LOCO, stairs, 256 envs). Writes
 # RUN_DIR/rss.csv (unix time, RSS in kB) beside the run's log.csv. Needs build/examples/train.
 set -euo pipefail
 cd "$(dirname "$0")/.."
