@@ -15,7 +15,6 @@
 #include <iostream>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -52,14 +51,6 @@ constexpr Metric metrics[] = {
     {"learning_rate", "LEARNING RATE", "LR"},
     {"amp_total", "AMP DISCRIMINATOR LOSS", "LOSS"},
 };
-
-std::vector<std::string> split(const std::string& list) {
-  std::vector<std::string> out;
-  std::stringstream in(list);
-  for (std::string item; std::getline(in, item, ',');)
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
 
 // three logs of the shape train writes, for --smoke
 void write_smoke_logs(const std::string& dir) {
@@ -102,9 +93,9 @@ int run(int argc, char** argv) {
     out_dir = dir + "/out";
   }
   WMLOCO_REQUIRE(smooth >= 1, "compare_runs: --smooth must be >= 1, got ", smooth);
-  const auto dirs = split(runs);
+  const auto dirs = examples::split_list(runs);
   WMLOCO_REQUIRE(!dirs.empty(), "compare_runs: --runs needs at least one run directory");
-  auto names = split(labels);
+  auto names = examples::split_list(labels);
   WMLOCO_REQUIRE(names.empty() || names.size() == dirs.size(), "compare_runs: ", names.size(),
                  " labels for ", dirs.size(), " runs");
   std::vector<train::CsvTable> logs;

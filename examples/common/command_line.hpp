@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -88,6 +89,15 @@ inline void add_choice(train::Settings& s, const std::string& key, std::vector<s
   s.add_choice(
       key, std::move(choices), [&field](const std::string& v) { field = v; },
       [&field] { return field; }, std::move(help));
+}
+
+/// The items of a comma-separated list argument, empty items dropped.
+inline std::vector<std::string> split_list(const std::string& list) {
+  std::vector<std::string> out;
+  std::stringstream in(list);
+  for (std::string item; std::getline(in, item, ',');)
+    if (!item.empty()) out.push_back(item);
+  return out;
 }
 
 /// Whether the switch `s` was on the command line (of the `switches` parse_command_line found).

@@ -192,6 +192,24 @@ TEST_CASE("a slower world model (rssm.interval 5) resumes exactly too: the phase
   check_resume_is_exact("wmloco_train_resume_5", a_cfg);
 }
 
+TEST_CASE("a time budget ends the run with a checkpoint, and the ETA counts the budget down",
+          "[train][budget]") {
+  train::Config cfg;
+  cfg.iterations = 1000;
+  cfg.time_budget_s = 1e-6;  // spent by the first iteration
+  cfg.run_dir = (std::filesystem::temp_directory_path() / "wmloco_train_budget").string();
+  std::filesystem::remove_all(cfg.run_dir);
+  PlaneEnv env(8);
+  train::Runner runner(cfg, small_agent(agent::Method::ppo), env, plane_library());
+  std::vector<train::IterationLog> logs;
+  runner.run([&](const train::IterationLog& l) { logs.push_back(l); });
+  REQUIRE(logs.size() == 1);
+  // 999 iterations are left, but the budget is spent: nothing remains to wait for
+  CHECK(logs[0].eta_s == 0);
+  CHECK(agent::holds_checkpoint(cfg.run_dir + "/checkpoint"));
+  std::filesystem::remove_all(cfg.run_dir);
+}
+
 TEST_CASE("deterministic mode: the same seed gives the same weights on 1 and 2 GEMM threads",
           "[train][deterministic][threads]") {
   // WM-LOCO with a wide actor and one minibatch of 64 envs × 24 steps: weight gradients with an

@@ -270,6 +270,8 @@ class Runner {
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       const double per_it = log.elapsed_s / double(trainer_.iteration - first);
       log.eta_s = per_it * double(cfg_.iterations - trainer_.iteration);
+      if (cfg_.time_budget_s > 0)  // the budget ends the run first when it is the shorter
+        log.eta_s = std::min(log.eta_s, std::max(0.0, cfg_.time_budget_s - log.elapsed_s));
       check_ranks_agree();
       if (comm_.rank() == 0) on_log(log);
       const bool saved = trainer_.iteration % cfg_.save_interval == 0;
