@@ -15,7 +15,7 @@ report() {
   local dir=$1
   # growth after warm-up: the first sample (one minute in) against the last
   awk -F, 'NR == 2 {first = $2} NR > 1 {last = $2; n++}
-    END {if (n < 3) {print "soak: fewer than 3 samples"; exit}
+    END {if (n < 2) {print "soak: fewer than 2 samples"; exit}
          printf "soak: %d samples, RSS %.1f MB at 1 min, %.1f MB at the end: growth %+.2f %%\n",
                 n, first, last, 100 * (last - first) / first}' "$dir/rss.csv"
   awk -F, 'NR == 1 {for (i = 1; i <= NF; i++) col[$i] = i; next}
