@@ -89,14 +89,16 @@ int run(int argc, char** argv) {
                                           .smooth = smooth},
                                          series));
   for (const auto& [label, xs, ys] : series) {
+    if (ys.empty()) {
+      std::printf("%s: 0 rows\n", label.c_str());
+      continue;
+    }
+    const auto [lo, hi] = std::minmax_element(ys.begin(), ys.end());
     double sum = 0;
     for (double v : ys) sum += v;
     std::printf("%s: %zu rows, first %.6g, last %.6g, min %.6g, max %.6g, mean %.6g\n",
-                label.c_str(), ys.size(), ys.empty() ? 0.0 : ys.front(),
-                ys.empty() ? 0.0 : ys.back(),
-                ys.empty() ? 0.0 : *std::min_element(ys.begin(), ys.end()),
-                ys.empty() ? 0.0 : *std::max_element(ys.begin(), ys.end()),
-                ys.empty() ? 0.0 : sum / double(ys.size()));
+                label.c_str(), ys.size(), ys.front(), ys.back(), *lo, *hi,
+                sum / double(ys.size()));
   }
   std::cout << "chart written to " << out << "\n";
   return 0;
