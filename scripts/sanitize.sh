@@ -1,8 +1,7 @@
 #!/usr/bin/env bash
 # Builds unit tests under AddressSanitizer + UBSan (Debug, -O1) and runs them.
 # Usage: scripts/sanitize.sh [module ...]   (default: every tests/<module>; e.g. core nn ppo)
-# CI (scripts/test.sh) runs it over the modules that fit its time budget; the sweep over every
-# module is run by hand and recorded in docs/reliability.md. No -g: with it the sanitized build
+# CI (scripts/test.sh) runs it over every module. No -g: with it the sanitized build
 # of one test file takes 2.4 times as long (reports still name the functions).
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -1,7 +1,6 @@
 #!/usr/bin/env bash
 # Installs the dependencies, builds wmloco (Release, checks enabled) and runs the test suite,
-# then the unit tests of seven modules again under ASan + UBSan (scripts/sanitize.sh; the other
-# modules' sanitized build does not fit CI's time on 2 cores and is run by hand).
+# then every module's unit tests again under ASan + UBSan (scripts/sanitize.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh --tests
@@ -9,4 +8,4 @@ jobs=$(scripts/jobs.sh)  # compile jobs capped by memory; the tests run on every
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DWMLOCO_BUILD_TESTS=ON
 cmake --build build -j "$jobs"
 ctest --test-dir build --output-on-failure -j "$(nproc)"
-scripts/sanitize.sh core eval rewards amp sensors agent train
+scripts/sanitize.sh

@@ -98,3 +98,39 @@ TEST_CASE("deterministic products: the scope restores Eigen's threads and does n
   }
   Eigen::setNbThreads(saved);
 }
+
+TEST_CASE("gemm takes any operand form: blocks, transposes, row-major and strided results",
+          "[core][products]") {
+  // every form goes through the same column-major products; each must equal Eigen's own
+  // product of the same expressions, in the plain mode and in the deterministic one's blocks
+  const MatX<float> a = random_matrix(300, 200, 4), b = random_matrix(200, 260, 5);
+  auto near = [](const auto& x, const auto& y) {
+    return x.rows() == y.rows() && x.cols() == y.cols() && (x - y).cwiseAbs().maxCoeff() < 1e-3f;
+  };
+  for (bool deterministic : {false, true}) {
+    INFO("deterministic " << deterministic);
+    const core::DeterministicProducts scope(deterministic);
+    MatX<float> resized;  // a plain result is resized, as by Eigen's assignment
+    core::gemm(resized, a, b);
+    CHECK(near(resized, MatX<float>(a * b)));
+    MatX<float> tt(260, 300);  // both operands transposed
+    core::gemm(tt, b.transpose(), a.transpose());
+    CHECK(near(tt, MatX<float>(b.transpose() * a.transpose())));
+    Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> row_major(300, 260);
+    row_major.setOnes();
+    core::gemm_add(row_major, a, b);
+    CHECK(near(MatX<float>(row_major), MatX<float>(MatX<float>::Ones(300, 260) + a * b)));
+    MatX<float> blocks = MatX<float>::Zero(310, 270);  // blocks of rows and columns
+    core::gemm(blocks.block(5, 7, 150, 200), a.middleRows(20, 150), b.middleCols(10, 200));
+    CHECK(near(MatX<float>(blocks.block(5, 7, 150, 200)),
+               MatX<float>(a.middleRows(20, 150) * b.middleCols(10, 200))));
+    CHECK(blocks.col(0).isZero());
+    MatX<float> strided = MatX<float>::Zero(4, 260);  // a row: stride 4 between its elements
+    core::gemm_add(strided.row(2), a.row(3), b);
+    CHECK(near(MatX<float>(strided.row(2)), MatX<float>(a.row(3) * b)));
+    CHECK(strided.row(1).isZero());
+    MatX<float> scaled(300, 260);  // an expression operand, evaluated first
+    core::gemm(scaled, 2.0f * a, b.array().abs().matrix());
+    CHECK(near(scaled, MatX<float>(2.0f * a * b.array().abs().matrix())));
+  }
+}

@@ -14,8 +14,10 @@
 
 #include <algorithm>
 #include <atomic>
+#include <type_traits>
 #include <utility>
 
+#include <wmloco/core/check.hpp>
 #include <wmloco/core/eigen.hpp>
 
 namespace wmloco::core {
@@ -51,21 +53,95 @@ class DeterministicProducts {
   int saved_ = 1;
 };
 
-/// dst = a·b, or dst += a·b with `Accumulate`; `dst` must not alias `a` or `b`.
-template <bool Accumulate = false, class Dst, class A, class B>
-void gemm(Dst&& dst, const A& a, const B& b) {
-  auto run = [&](auto&& d, const auto& x, const auto& y) {
+namespace detail {
+
+template <class S>
+using ColumnMajorView = Eigen::Map<const MatX<S>, 0, Eigen::OuterStride<>>;
+
+// A product operand as column-major memory, or the transpose of it: a row-major operand is the
+// transpose of the column-major matrix its memory holds.
+template <class S>
+struct Operand {
+  ColumnMajorView<S> memory;
+  bool transposed;
+
+  Index rows() const { return transposed ? memory.cols() : memory.rows(); }
+  Index cols() const { return transposed ? memory.rows() : memory.cols(); }
+  Operand t() const { return {memory, !transposed}; }
+  // columns [first, first + n) of the operand: columns of the memory, or rows if transposed
+  Operand middle_cols(Index first, Index n) const {
+    return transposed ? Operand{slice_rows(first, n), true} : Operand{slice_cols(first, n), false};
+  }
+  Operand middle_rows(Index first, Index n) const { return t().middle_cols(first, n).t(); }
+
+ private:
+  ColumnMajorView<S> slice_cols(Index first, Index n) const {
+    return {memory.data() + first * memory.outerStride(), memory.rows(), n,
+            Eigen::OuterStride<>(memory.outerStride())};
+  }
+  ColumnMajorView<S> slice_rows(Index first, Index n) const {
+    return {memory.data() + first, n, memory.cols(), Eigen::OuterStride<>(memory.outerStride())};
+  }
+};
+
+template <class X>
+constexpr bool has_unit_inner_stride =
+    Eigen::internal::inner_stride_at_compile_time<std::remove_cvref_t<X>>::ret == 1;
+
+template <class X>
+Operand<typename std::remove_cvref_t<X>::Scalar> operand(const X& x) {
+  const Eigen::OuterStride<> stride(x.outerStride());
+  if constexpr (std::remove_cvref_t<X>::IsRowMajor)
+    return {{x.data(), x.cols(), x.rows(), stride}, true};
+  else
+    return {{x.data(), x.rows(), x.cols(), stride}, false};
+}
+
+// an operand as it is when it has unit inner stride, else evaluated (Eigen's GEMM would
+// evaluate it into a temporary too)
+template <class X>
+decltype(auto) unit_stride(const X& x) {
+  if constexpr (has_unit_inner_stride<X>)
+    return (x);
+  else
+    return MatX<typename X::Scalar>(x);
+}
+
+// d = a·b or d += a·b over strided column-major memory: four Eigen products per scalar type
+// and mode, whatever the callers' expression types (each distinct type would instantiate
+// Eigen's GEMM anew, which is most of the compile time of the files that train a network)
+template <bool Accumulate, class S>
+void multiply(Eigen::Map<MatX<S>, 0, Eigen::OuterStride<>> d, const Operand<S>& a,
+              const Operand<S>& b) {
+  auto run = [&](const auto& x, const auto& y) {
     if constexpr (Accumulate)
       d.noalias() += x * y;
     else
       d.noalias() = x * y;
   };
-  const int threads = detail::deterministic_threads.load(std::memory_order_relaxed);
-  const Index rows = dst.rows(), cols = dst.cols();
+  if (a.transposed) {
+    if (b.transposed)
+      run(a.memory.transpose(), b.memory.transpose());
+    else
+      run(a.memory.transpose(), b.memory);
+  } else {
+    if (b.transposed)
+      run(a.memory, b.memory.transpose());
+    else
+      run(a.memory, b.memory);
+  }
+}
+
+template <bool Accumulate, class S>
+void gemm_dense(S* dst, Index rows, Index cols, Index dst_stride, const Operand<S>& a,
+                const Operand<S>& b) {
+  using Result = Eigen::Map<MatX<S>, 0, Eigen::OuterStride<>>;
+  const Eigen::OuterStride<> stride(dst_stride);
+  const int threads = deterministic_threads.load(std::memory_order_relaxed);
   const bool by_cols = cols >= rows;
   const Index blocks = ((by_cols ? cols : rows) + deterministic_block - 1) / deterministic_block;
   if (threads == 0 || blocks <= 1) {
-    run(dst, a, b);
+    multiply<Accumulate>(Result(dst, rows, cols, stride), a, b);
     return;
   }
   // blocks of one shape each (the last may be narrower): the same on every thread count
@@ -76,11 +152,42 @@ void gemm(Dst&& dst, const A& a, const B& b) {
     const Index first = k * deterministic_block;
     if (by_cols) {
       const Index n = std::min(deterministic_block, cols - first);
-      run(dst.middleCols(first, n), a, b.middleCols(first, n));
+      multiply<Accumulate>(Result(dst + first * dst_stride, rows, n, stride), a,
+                           b.middle_cols(first, n));
     } else {
       const Index n = std::min(deterministic_block, rows - first);
-      run(dst.middleRows(first, n), a.middleRows(first, n), b);
+      multiply<Accumulate>(Result(dst + first, n, cols, stride), a.middle_rows(first, n), b);
     }
+  }
+}
+
+}  // namespace detail
+
+/// dst = a·b, or dst += a·b with `Accumulate`; `dst` must not alias `a` or `b`. Operands of any
+/// expression type share one set of Eigen products per scalar type (see `detail::multiply`).
+template <bool Accumulate = false, class Dst, class A, class B>
+void gemm(Dst&& dst, const A& a, const B& b) {
+  using Result = std::remove_cvref_t<Dst>;
+  const auto& a_dense = detail::unit_stride(a);
+  const auto& b_dense = detail::unit_stride(b);
+  const auto x = detail::operand(a_dense);
+  const auto y = detail::operand(b_dense);
+  if constexpr (!Accumulate && std::is_base_of_v<Eigen::PlainObjectBase<Result>, Result>)
+    dst.resize(x.rows(), y.cols());  // as Eigen's assignment of a product would
+  WMLOCO_CHECK(x.cols() == y.rows() && dst.rows() == x.rows() && dst.cols() == y.cols(),
+               "gemm of ", x.rows(), "×", x.cols(), " by ", y.rows(), "×", y.cols(), " into ",
+               dst.rows(), "×", dst.cols());
+  if constexpr (!detail::has_unit_inner_stride<Result>) {  // e.g. a row of a column-major matrix
+    using Plain = MatX<typename Result::Scalar>;
+    Plain result = Accumulate ? Plain(dst) : Plain(dst.rows(), dst.cols());
+    detail::gemm_dense<Accumulate>(result.data(), result.rows(), result.cols(), result.rows(), x,
+                                   y);
+    dst = result;
+  } else if constexpr (Result::IsRowMajor) {  // dstᵀ = bᵀ·aᵀ in dst's memory
+    detail::gemm_dense<Accumulate>(dst.data(), dst.cols(), dst.rows(), dst.outerStride(), y.t(),
+                                   x.t());
+  } else {
+    detail::gemm_dense<Accumulate>(dst.data(), dst.rows(), dst.cols(), dst.outerStride(), x, y);
   }
 }
 

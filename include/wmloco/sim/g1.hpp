@@ -49,6 +49,14 @@ struct G1 {
   int right_foot = 0;          ///< right ankle-roll link
 };
 
+/// The shortest rotation taking +z onto the unit vector `d`. (Eigen's `FromTwoVectors` does the
+/// same, but its antiparallel case compiles an SVD into every file that includes this one.)
+inline Quatd rotation_from_z(const Vec3d& d) {
+  if (d.z() < -1 + 1e-12) return Quatd(0, 1, 0, 0);  // half a turn about x
+  // q = (1 + z·d, z × d) normalised: half the angle between z and d about their common normal
+  return Quatd(1 + d.z(), -d.y(), d.x(), 0).normalized();
+}
+
 /// A capsule geom on `body` between points a and b (body frame) of radius r.
 inline Geom capsule_between(int body, const Vec3d& a, const Vec3d& b, double r,
                             std::string name) {
@@ -59,7 +67,7 @@ inline Geom capsule_between(int body, const Vec3d& a, const Vec3d& b, double r,
   g.radius = r;
   g.half_length = 0.5 * (b - a).norm();
   g.pos = 0.5 * (a + b);
-  g.quat = Quatd::FromTwoVectors(Vec3d::UnitZ(), (b - a).normalized());
+  g.quat = rotation_from_z((b - a).normalized());
   return g;
 }
 
