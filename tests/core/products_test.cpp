@@ -116,6 +116,9 @@ TEST_CASE("gemm takes any operand form: blocks, transposes, row-major and stride
     MatX<float> tt(260, 300);  // both operands transposed
     core::gemm(tt, b.transpose(), a.transpose());
     CHECK(near(tt, MatX<float>(b.transpose() * a.transpose())));
+    MatX<float> tall(200, 150);  // a transposed operand cut into blocks of rows
+    core::gemm(tall, a.transpose(), a.leftCols(150));
+    CHECK(near(tall, MatX<float>(a.transpose() * a.leftCols(150))));
     Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> row_major(300, 260);
     row_major.setOnes();
     core::gemm_add(row_major, a, b);
