@@ -8,6 +8,10 @@ include(CMakePackageConfigHelpers)
 option(WMLOCO_BUILD_TESTS "Build the Catch2 test suite" ${PROJECT_IS_TOP_LEVEL})
 option(WMLOCO_BUILD_EXAMPLES "Build the example programs" ${PROJECT_IS_TOP_LEVEL})
 option(WMLOCO_BUILD_BENCHMARKS "Build the microbenchmarks (never run by ctest)" OFF)
+# a module's test files share most of their template instantiations: compiled as one unity
+# translation unit per module (up to 8 files) they take a third of the CPU; OFF recompiles
+# only the edited file
+option(WMLOCO_UNITY_TESTS "Compile each module's test files as one translation unit" ON)
 set(WMLOCO_SANITIZE OFF CACHE STRING
   "Sanitizer of our tests and examples: OFF, address (ASan + UBSan; ON means the same) or thread")
 set_property(CACHE WMLOCO_SANITIZE PROPERTY STRINGS OFF address thread)

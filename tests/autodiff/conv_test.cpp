@@ -6,16 +6,13 @@
 #include <wmloco/autodiff/reduce.hpp>
 #include <wmloco/core/rng.hpp>
 
+#include "support/random.hpp"
+
 using namespace wmloco;
 namespace ad = wmloco::autodiff;
+using test::normal_matrix;
 
 namespace {
-MatX<double> random(Index r, Index c, core::Rng& rng) {
-  MatX<double> m(r, c);
-  rng.fill_normal(m);
-  return m;
-}
-
 // the textbook definition, one output element at a time
 MatX<double> naive_conv(const ad::Conv2dShape& s, const MatX<double>& x, const MatX<double>& w,
                         const MatX<double>& b) {
@@ -88,9 +85,10 @@ const std::vector<ad::Conv2dShape>& shapes() {
 TEST_CASE("conv2d matches the direct definition, across chunk boundaries", "[autodiff][conv]") {
   core::Rng rng(7);
   auto check = [&](const ad::Conv2dShape& s, Index batch) {
-    const MatX<double> x = random(s.in_channels * s.height * s.width, batch, rng);
-    const MatX<double> w = random(s.in_channels * s.kernel_h * s.kernel_w, s.out_channels, rng);
-    const MatX<double> b = random(s.out_channels, 1, rng);
+    const MatX<double> x = normal_matrix(s.in_channels * s.height * s.width, batch, rng);
+    const MatX<double> w =
+        normal_matrix(s.in_channels * s.kernel_h * s.kernel_w, s.out_channels, rng);
+    const MatX<double> b = normal_matrix(s.out_channels, 1, rng);
     ad::Tape<double> t;
     const auto y = ad::conv2d(t, t.constant(x), t.constant(w), t.constant(b), s);
     const MatX<double> ref = naive_conv(s, x, w, b);
@@ -110,9 +108,10 @@ TEST_CASE("conv_transpose2d matches the scatter definition, across chunk boundar
           "[autodiff][conv]") {
   core::Rng rng(8);
   auto check = [&](const ad::Conv2dShape& s, Index batch) {
-    const MatX<double> x = random(s.in_channels * s.height * s.width, batch, rng);
-    const MatX<double> w = random(s.out_channels * s.kernel_h * s.kernel_w, s.in_channels, rng);
-    const MatX<double> b = random(s.out_channels, 1, rng);
+    const MatX<double> x = normal_matrix(s.in_channels * s.height * s.width, batch, rng);
+    const MatX<double> w =
+        normal_matrix(s.out_channels * s.kernel_h * s.kernel_w, s.in_channels, rng);
+    const MatX<double> b = normal_matrix(s.out_channels, 1, rng);
     ad::Tape<double> t;
     const auto y = ad::conv_transpose2d(t, t.constant(x), t.constant(w), t.constant(b), s);
     const MatX<double> ref = naive_conv_transpose(s, x, w, b);
@@ -132,9 +131,9 @@ TEST_CASE("conv2d gradients (x, w, b) match central differences", "[autodiff][co
   for (const auto& s : shapes()) {
     const Index oh = s.conv_out_h(), ow = s.conv_out_w();
     std::vector<MatX<double>> in{
-        random(s.in_channels * s.height * s.width, 2, rng),
-        random(s.in_channels * s.kernel_h * s.kernel_w, s.out_channels, rng),
-        random(s.out_channels, 1, rng), random(s.out_channels * oh * ow, 2, rng)};
+        normal_matrix(s.in_channels * s.height * s.width, 2, rng),
+        normal_matrix(s.in_channels * s.kernel_h * s.kernel_w, s.out_channels, rng),
+        normal_matrix(s.out_channels, 1, rng), normal_matrix(s.out_channels * oh * ow, 2, rng)};
     const auto r = ad::check_gradients(in, [&](ad::Tape<double>& t, auto v) {
       const auto y = ad::conv2d(t, v[0], v[1], v[2], s);
       return ad::sum(t, ad::mul(t, ad::tanh(t, y), v[3]));
@@ -150,9 +149,9 @@ TEST_CASE("conv_transpose2d gradients (x, w, b) match central differences", "[au
   for (const auto& s : shapes()) {
     const Index oh = s.transpose_out_h(), ow = s.transpose_out_w();
     std::vector<MatX<double>> in{
-        random(s.in_channels * s.height * s.width, 2, rng),
-        random(s.out_channels * s.kernel_h * s.kernel_w, s.in_channels, rng),
-        random(s.out_channels, 1, rng), random(s.out_channels * oh * ow, 2, rng)};
+        normal_matrix(s.in_channels * s.height * s.width, 2, rng),
+        normal_matrix(s.out_channels * s.kernel_h * s.kernel_w, s.in_channels, rng),
+        normal_matrix(s.out_channels, 1, rng), normal_matrix(s.out_channels * oh * ow, 2, rng)};
     const auto r = ad::check_gradients(in, [&](ad::Tape<double>& t, auto v) {
       const auto y = ad::conv_transpose2d(t, v[0], v[1], v[2], s);
       return ad::sum(t, ad::mul(t, ad::tanh(t, y), v[3]));
@@ -166,8 +165,9 @@ TEST_CASE("conv_transpose2d gradients (x, w, b) match central differences", "[au
 TEST_CASE("conv ops without a bias and bad geometry", "[autodiff][conv]") {
   core::Rng rng(11);
   const auto& s = shapes()[1];
-  const MatX<double> x = random(s.in_channels * s.height * s.width, 2, rng);
-  const MatX<double> w = random(s.in_channels * s.kernel_h * s.kernel_w, s.out_channels, rng);
+  const MatX<double> x = normal_matrix(s.in_channels * s.height * s.width, 2, rng);
+  const MatX<double> w =
+      normal_matrix(s.in_channels * s.kernel_h * s.kernel_w, s.out_channels, rng);
   ad::Tape<double> t;
   const auto y = ad::conv2d(t, t.constant(x), t.constant(w), ad::Var{}, s);
   const MatX<double> ref = naive_conv(s, x, w, MatX<double>::Zero(s.out_channels, 1));

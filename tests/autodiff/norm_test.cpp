@@ -6,21 +6,16 @@
 #include <wmloco/autodiff/reduce.hpp>
 #include <wmloco/core/rng.hpp>
 
+#include "support/random.hpp"
+
 using namespace wmloco;
 namespace ad = wmloco::autodiff;
-
-namespace {
-MatX<double> random(Index r, Index c, core::Rng& rng, double scale = 1) {
-  MatX<double> m(r, c);
-  rng.fill_normal(m, scale);
-  return m;
-}
-}  // namespace
+using test::normal_matrix;
 
 TEST_CASE("layer_norm matches the definition with the biased variance", "[autodiff][norm]") {
   core::Rng rng(3);
-  const MatX<double> x = random(7, 5, rng, 2.0);
-  const MatX<double> gamma = random(7, 1, rng), beta = random(7, 1, rng);
+  const MatX<double> x = normal_matrix(7, 5, rng, 2.0);
+  const MatX<double> gamma = normal_matrix(7, 1, rng), beta = normal_matrix(7, 1, rng);
   ad::Tape<double> t;
   const double eps = 1e-3;
   const auto y = ad::layer_norm(t, t.constant(x), t.constant(gamma), t.constant(beta), eps);
@@ -40,8 +35,9 @@ TEST_CASE("layer_norm matches the definition with the biased variance", "[autodi
 TEST_CASE("layer_norm gradients match central differences", "[autodiff][norm]") {
   core::Rng rng(4);
   for (const Index features : {1, 2, 9}) {
-    std::vector<MatX<double>> in{random(features, 4, rng, 1.5), random(features, 1, rng),
-                                 random(features, 1, rng), random(features, 4, rng)};
+    std::vector<MatX<double>> in{normal_matrix(features, 4, rng, 1.5),
+                                 normal_matrix(features, 1, rng), normal_matrix(features, 1, rng),
+                                 normal_matrix(features, 4, rng)};
     // a random linear functional of y makes every output element matter
     const auto affine = ad::check_gradients(in, [](ad::Tape<double>& t, auto v) {
       const auto y = ad::layer_norm(t, v[0], v[1], v[2], 1e-3);
@@ -61,7 +57,7 @@ TEST_CASE("layer_norm gradients match central differences", "[autodiff][norm]") 
 TEST_CASE("layer_norm output is invariant to a shift and scale of each column",
           "[autodiff][norm]") {
   core::Rng rng(5);
-  const MatX<double> x = random(16, 3, rng);
+  const MatX<double> x = normal_matrix(16, 3, rng);
   MatX<double> shifted = x;
   for (Index j = 0; j < 3; ++j) shifted.col(j) = shifted.col(j).array() * (j + 2.0) + 5.0 * j;
   ad::Tape<double> t;
