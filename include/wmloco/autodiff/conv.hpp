@@ -13,7 +13,6 @@
 
 #include <algorithm>
 #include <cstring>
-#include <vector>
 
 #include <wmloco/autodiff/tape.hpp>
 #include <wmloco/core/products.hpp>
@@ -83,36 +82,31 @@ struct PatchGeometry {
 
 /// P(b·grid + p, (c, i, j)) = image_b(c, oh·sh − ph + i, ow·sw − pw + j), zero outside.
 /// \param images [image × chunk] \param patches [chunk·grid × patch], column-major
-///
-/// Each channel image is copied into the interior of a zero-padded one, [(H + 2·ph) ×
-/// (W + 2·pw)] row-major, and read through a table that no sample changes: tap t = (i, j) at
-/// grid position p = (oh, ow) reads offset (oh·sh + i)·(W + 2·pw) + ow·sw + j, inside the padded
-/// image for conv2d and for conv_transpose2d (whose image is its output). Branch-free loops
-/// over the whole grid are 1.6–3× faster than a bounds test per entry on the encoder's grids,
-/// 4 to 16 wide (col2im_add's scatter gains nothing this way).
 template <Scalar S>
 void im2col(const PatchGeometry& g, const S* images, Index chunk, S* patches) {
-  const Index rows = chunk * g.grid(), grid = g.grid(), taps = g.kh * g.kw;
-  const Index padded_width = g.width + 2 * g.pw;
-  std::vector<Index> offsets(static_cast<std::size_t>(taps * grid));
-  auto* o = offsets.data();
-  for (Index i = 0; i < g.kh; ++i)
-    for (Index j = 0; j < g.kw; ++j)
-      for (Index oh = 0; oh < g.grid_h; ++oh)
-        for (Index ow = 0; ow < g.grid_w; ++ow)
-          *o++ = (oh * g.sh + i) * padded_width + ow * g.sw + j;
-  std::vector<S> padded(static_cast<std::size_t>((g.height + 2 * g.ph) * padded_width), S(0));
-  for (Index b = 0; b < chunk; ++b)
-    for (Index c = 0; c < g.channels; ++c) {
-      const S* image = images + b * g.image() + c * g.height * g.width;
-      for (Index h = 0; h < g.height; ++h)  // the interior; the border stays 0
-        std::copy_n(image + h * g.width, g.width, padded.data() + (h + g.ph) * padded_width + g.pw);
-      for (Index t = 0; t < taps; ++t) {
-        S* col = patches + (c * taps + t) * rows + b * grid;
-        const Index* offset = offsets.data() + t * grid;
-        for (Index p = 0; p < grid; ++p) col[p] = padded[offset[p]];
+  const Index rows = chunk * g.grid();
+  for (Index c = 0; c < g.channels; ++c)
+    for (Index i = 0; i < g.kh; ++i)
+      for (Index j = 0; j < g.kw; ++j) {
+        S* col = patches + ((c * g.kh + i) * g.kw + j) * rows;
+        for (Index b = 0; b < chunk; ++b) {
+          const S* img = images + b * g.image() + c * g.height * g.width;
+          S* out = col + b * g.grid();
+          for (Index oh = 0; oh < g.grid_h; ++oh) {
+            const Index h = oh * g.sh - g.ph + i;
+            S* row = out + oh * g.grid_w;
+            if (h < 0 || h >= g.height) {
+              std::fill_n(row, g.grid_w, S(0));
+              continue;
+            }
+            const S* src = img + h * g.width;
+            for (Index ow = 0; ow < g.grid_w; ++ow) {
+              const Index w = ow * g.sw - g.pw + j;
+              row[ow] = (w >= 0 && w < g.width) ? src[w] : S(0);
+            }
+          }
+        }
       }
-    }
 }
 
 /// The adjoint of im2col: image_b(c, h, w) += Σ of the patch entries that read it.
