@@ -9,6 +9,8 @@
 #include <wmloco/autodiff.hpp>
 #include <wmloco/core/rng.hpp>
 
+#include "support/random.hpp"
+
 namespace wmloco::test {
 
 namespace ad = wmloco::autodiff;
@@ -21,16 +23,14 @@ using scalar_of = typename std::remove_cvref_t<T>::value_type;
 inline MatX<double> randn(Index rows, Index cols, std::uint64_t seed, double scale = 1,
                           double shift = 0) {
   core::Rng rng(seed);
-  MatX<double> m(rows, cols);
-  rng.fill_normal(m);
-  return (scale * m.array() + shift).matrix();
+  return (normal_matrix(rows, cols, rng, scale).array() + shift).matrix();
 }
 
 /// Uniform draws in [lo, hi).
 inline MatX<double> randu(Index rows, Index cols, std::uint64_t seed, double lo, double hi) {
   core::Rng rng(seed);
   MatX<double> m(rows, cols);
-  for (Index i = 0; i < m.size(); ++i) m.data()[i] = rng.uniform(lo, hi);
+  rng.fill_uniform(m, lo, hi);
   return m;
 }
 

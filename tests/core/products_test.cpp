@@ -12,7 +12,7 @@ namespace {
 MatX<float> random_matrix(Index rows, Index cols, std::uint64_t seed) {
   core::Rng rng(seed);
   MatX<float> m(rows, cols);
-  for (Index i = 0; i < m.size(); ++i) m.data()[i] = rng.uniform(-1.0f, 1.0f);
+  rng.fill_uniform(m, -1.0f, 1.0f);
   return m;
 }
 
